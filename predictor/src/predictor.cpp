@@ -26,7 +26,7 @@ RolloutPredictor::RolloutPredictor(const DriveLimits& limits, double step_dt)
 
 void RolloutPredictor::sync(const SyncMessage& m) {
   sync_ = m;
-  observe(m);
+  learn(m);
   restart();
 }
 

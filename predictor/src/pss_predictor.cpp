@@ -87,7 +87,7 @@ PssPredictor::PssPredictor(const World& world, const ValueIterationPlanner& plan
 
 PssPredictor::~PssPredictor() = default;
 
-void PssPredictor::observe(const SyncMessage& m) {
+void PssPredictor::learn(const SyncMessage& m) {
   profile_.add(m);
   // a new goal: was the robot standing at the old one, or driving on?
   if (previous_ && previous_->goal && m.goal && (*previous_->goal - *m.goal).norm() > 0.5) {

@@ -43,8 +43,16 @@ class Predictor {
   virtual std::string_view name() const = 0;
 
   // Resynchronises with `m`: every later prediction starts from it. The caller hands over the
-  // newest message (SyncLog drops older ones); predictors may learn from the whole stream.
+  // newest message (SyncLog drops older ones); predictors may learn from the whole stream, so
+  // sync(m) also learn()s it.
   virtual void sync(const SyncMessage& m) = 0;
+
+  // Takes `m` into what the predictor learns from the stream, without resynchronising. A
+  // predictor rebuilt from the last learning_window() messages — learn() each but the newest,
+  // then sync() the newest — predicts exactly what one that sync()ed every message does, and
+  // only the newest one costs a plan.
+  virtual void learn(const SyncMessage&) {}
+  virtual std::size_t learning_window() const { return 1; }
 
   // The predicted state at robot time t. Requires a sync first. A t before the sync's stamp
   // answers the sync's own state (nothing is predicted backwards), with since_sync < 0.
@@ -77,9 +85,6 @@ class RolloutPredictor : public Predictor {
   // The accelerations for the grid step k (time k * step_dt after the stamp), starting at s;
   // called once per step, in order.
   virtual Acceleration command(const RobotState& s, std::int64_t k) = 0;
-  // Called when the sync arrives, before the rollout begins (learning from the stream).
-  virtual void observe(const SyncMessage&) {}
-
   const DriveLimits& limits() const { return limits_; }
 
  private:

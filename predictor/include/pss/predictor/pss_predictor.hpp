@@ -101,8 +101,10 @@ class PssPredictor : public RolloutPredictor {
   // or waypoints of a route (it is driving when its goal changes); stops until shown otherwise
   bool goals_are_waypoints() const { return waypoint_changes_ > stop_changes_; }
 
+  void learn(const SyncMessage& m) override;
+  std::size_t learning_window() const override { return params_.history; }
+
  protected:
-  void observe(const SyncMessage& m) override;
   void begin(const SyncMessage& m) override;
   Acceleration command(const RobotState& s, std::int64_t k) override;
 
