@@ -35,6 +35,7 @@ add_library(pss_cli STATIC
   src/cli/cmd_serve.cpp
   src/cli/cmd_simulate.cpp
   src/cli/reference_options.cpp
+  src/cli/world_options.cpp
 )
 target_include_directories(pss_cli PUBLIC src)
 target_compile_definitions(pss_cli PRIVATE PSS_SAMPLES_DIR="${CMAKE_SOURCE_DIR}/samples")

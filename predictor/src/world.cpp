@@ -119,7 +119,13 @@ std::optional<std::string> World::pose_problem(const Pose2& pose) const {
 
 namespace {
 
-std::unique_ptr<World> load_manifest(const std::filesystem::path& path) {
+// the robot a world gets: the one asked for, else the manifest's, else the bundled B21
+RobotDescription robot_for(const std::filesystem::path& asked, const std::filesystem::path& own) {
+  return load_robot(!asked.empty() ? asked : !own.empty() ? own : default_robot_path());
+}
+
+std::unique_ptr<World> load_manifest(const std::filesystem::path& path,
+                                     const std::filesystem::path& robot_model) {
   const std::string where = path.string();
   const nlohmann::json j = read_json_file(path);
   if (!j.is_object()) throw Error(where + ": a world manifest must be a JSON object");
@@ -160,9 +166,8 @@ std::unique_ptr<World> load_manifest(const std::filesystem::path& path) {
   }
 
   // robot
-  const std::filesystem::path robot_path =
-      j.contains("robot") ? dir / json_string(j, "robot", where) : default_robot_path();
-  RobotDescription robot = load_robot(robot_path);
+  RobotDescription robot = robot_for(
+      robot_model, j.contains("robot") ? dir / json_string(j, "robot", where) : "");
 
   // grid projection
   GridSpec grid;
@@ -218,11 +223,12 @@ std::unique_ptr<World> load_manifest(const std::filesystem::path& path) {
   return world;
 }
 
-std::unique_ptr<World> load_ros_world(const std::filesystem::path& path) {
+std::unique_ptr<World> load_ros_world(const std::filesystem::path& path,
+                                      const std::filesystem::path& robot_model) {
   RosMap map = load_ros_map(path);
   TriangleMesh mesh = extrude_ros_map(map);
   if (mesh.triangles.empty()) throw Error(path.string() + ": the map has no occupied cells");
-  RobotDescription robot = load_robot(default_robot_path());
+  RobotDescription robot = robot_for(robot_model, "");
   GridSpec spec;
   spec.cell_size = map.resolution;
   // the map's own cells are the projection of its extrusion (exact when unrotated)
@@ -233,7 +239,8 @@ std::unique_ptr<World> load_ros_world(const std::filesystem::path& path) {
                                  std::move(grid));
 }
 
-std::unique_ptr<World> load_bare_mesh(const std::filesystem::path& path) {
+std::unique_ptr<World> load_bare_mesh(const std::filesystem::path& path,
+                                      const std::filesystem::path& robot_model) {
   LoadedMesh loaded = load_mesh(path);
   std::vector<Material> materials;
   for (std::size_t i = 0; i < loaded.material_names.size(); ++i) {
@@ -242,18 +249,20 @@ std::unique_ptr<World> load_bare_mesh(const std::filesystem::path& path) {
     m.color = loaded.material_colors[i];
     materials.push_back(m);
   }
-  RobotDescription robot = load_robot(default_robot_path());
+  RobotDescription robot = robot_for(robot_model, "");
   return std::make_unique<World>(path.stem().string(), std::move(loaded.mesh), std::move(materials),
                                  std::move(robot));
 }
 
 }  // namespace
 
-std::unique_ptr<World> World::load(const std::filesystem::path& path) {
+std::unique_ptr<World> World::load(const std::filesystem::path& path,
+                                   const std::filesystem::path& robot_model) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw Error(path.string() + ": no such file");
   if (std::filesystem::is_directory(path, ec)) {
-    if (std::filesystem::exists(path / "world.json", ec)) return load(path / "world.json");
+    if (std::filesystem::exists(path / "world.json", ec))
+      return load(path / "world.json", robot_model);
     throw Error(path.string() + ": a directory without world.json");
   }
   std::string ext = path.extension().string();
@@ -261,11 +270,11 @@ std::unique_ptr<World> World::load(const std::filesystem::path& path) {
                  [](unsigned char c) { return std::tolower(c); });
   std::unique_ptr<World> world;
   if (ext == ".json") {
-    world = load_manifest(path);
+    world = load_manifest(path, robot_model);
   } else if (ext == ".yaml" || ext == ".yml") {
-    world = load_ros_world(path);
+    world = load_ros_world(path, robot_model);
   } else {
-    world = load_bare_mesh(path);
+    world = load_bare_mesh(path, robot_model);
   }
   world->set_source(path);
   return world;

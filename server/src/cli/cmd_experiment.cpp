@@ -10,6 +10,7 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/world_options.hpp"
 #include "cli/reference_options.hpp"
 #include "pss/predictor/experiment.hpp"
 #include "pss/predictor/planner.hpp"
@@ -125,7 +126,6 @@ fs::path plot_script() {
 
 int run_experiment(int argc, char** argv) {
   std::vector<OptionSpec> specs = {
-      {"world", "W", "world manifest (.json), mesh, or ROS map (.yaml)"},
       {"mission", "M", "mission file for the reference robot"},
       {"runs", "N",
        "runs, each with its own people, furniture, noise and packet phase (default 20)"},
@@ -138,6 +138,7 @@ int run_experiment(int argc, char** argv) {
       {"no-plots", "", "skip the PNG plots"},
       {"out", "DIR", "output folder (created)"},
   };
+  prepend_world_options(specs);
   append_reference_options(specs);
   const Args args(specs, argc, argv);
   if (args.help()) {
@@ -176,7 +177,7 @@ int run_experiment(int argc, char** argv) {
     if (params.predictors.empty()) throw Error("--predictors: the list is empty");
   }
   const fs::path out = args.string("out");
-  const auto world = World::load(args.string("world"));
+  const auto world = load_world(args);
   const Mission mission = load_mission(args.string("mission"), *world);
   const ValueIterationPlanner planner(*world);
   std::error_code ec;

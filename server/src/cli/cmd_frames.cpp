@@ -14,6 +14,7 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/world_options.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/predictor.hpp"
 #include "pss/predictor/scene.hpp"
@@ -162,8 +163,7 @@ std::string frame_index(std::size_t i) {
 }  // namespace
 
 int run_frames(int argc, char** argv) {
-  const std::vector<OptionSpec> specs = {
-      {"world", "W", "world manifest (.json), mesh, or ROS map (.yaml)"},
+  std::vector<OptionSpec> specs = {
       {"truth", "T.jsonl", "the robot's true states: lines {\"t\",\"x\",\"y\",\"theta\",..}"},
       {"syncs", "S.jsonl", "sync log: one sync message (JSON) a line, in arrival order"},
       {"from", "T0", "the first time (default: the truth's first)"},
@@ -177,6 +177,7 @@ int run_frames(int argc, char** argv) {
       {"gl", "osmesa|egl", "OpenGL backend (default: $PSS_GL, else osmesa)"},
       {"out", "DIR", "the directory to write the frames, sheet.png and frames.json into"},
   };
+  prepend_world_options(specs);
   const Args args(specs, argc, argv);
   if (args.help()) {
     std::cout << usage(
@@ -202,7 +203,7 @@ int run_frames(int argc, char** argv) {
   const GlBackend backend =
       args.has("gl") ? parse_gl_backend(args.string("gl")) : gl_backend_from_env(GlBackend::osmesa);
   const std::filesystem::path out = args.string("out");
-  const std::string world_path = args.string("world");
+  args.string("world");  // required: checked before the slow work
 
   const std::vector<TruthSample> truth = read_truth(args.string("truth"));
   const double first = truth.front().t, last = truth.back().t;
@@ -232,7 +233,7 @@ int run_frames(int argc, char** argv) {
                 (ec ? " (" + ec.message() + ")" : ""));
 
   // the world, the camera (checked once), the predictors and the renderer
-  const auto world = World::load(world_path);
+  const auto world = load_world(args);
   const std::string camera = args.string_or("camera", default_camera(*world));
   const double aspect = static_cast<double>(width) / height;
   make_camera(*world, camera, truth.front().pose, aspect);

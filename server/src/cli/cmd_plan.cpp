@@ -4,17 +4,18 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/world_options.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/world.hpp"
 
 namespace pss::cli {
 
 int run_plan(int argc, char** argv) {
-  const std::vector<OptionSpec> specs = {
-      {"world", "W", "world manifest (.json), mesh, or ROS map (.yaml)"},
+  std::vector<OptionSpec> specs = {
       {"from", "X,Y", "start of the path in the world (m); must not be in an obstacle"},
       {"to", "X,Y", "goal (m); a goal in an obstacle snaps to the nearest free cell"},
   };
+  prepend_world_options(specs);
   const Args args(specs, argc, argv);
   if (args.help()) {
     std::cout << usage(
@@ -31,7 +32,7 @@ int run_plan(int argc, char** argv) {
   // parse and check the points before loading the world
   const std::vector<double> from = parse_numbers(args.string("from"), 2, "--from");
   const std::vector<double> to = parse_numbers(args.string("to"), 2, "--to");
-  const auto world = World::load(args.string("world"));
+  const auto world = load_world(args);
   if (auto problem = world->pose_problem({from[0], from[1], 0.0}))
     throw Error("--from: " + *problem);
   const ValueIterationPlanner planner(*world);

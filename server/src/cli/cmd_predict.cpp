@@ -11,6 +11,7 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/world_options.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/predictor.hpp"
 #include "pss/predictor/sync_message.hpp"
@@ -103,8 +104,7 @@ SyncLog robot_log(const std::vector<SyncMessage>& messages, const std::string& n
 }  // namespace
 
 int run_predict(int argc, char** argv) {
-  const std::vector<OptionSpec> specs = {
-      {"world", "W", "world manifest (.json), mesh, or ROS map (.yaml)"},
+  std::vector<OptionSpec> specs = {
       {"syncs", "S.jsonl", "sync log: one sync message (JSON) a line, in arrival order"},
       {"times", "T", "query times: a file with one time a line, or START:END:STEP (END included)"},
       {"predictor", "NAME", "pss (default), extrapolation or pursuit"},
@@ -112,6 +112,7 @@ int run_predict(int argc, char** argv) {
       {"skip-invalid", "",
        "skip malformed lines of the log (counted on stderr) instead of failing"},
   };
+  prepend_world_options(specs);
   const Args args(specs, argc, argv);
   if (args.help()) {
     std::cout << usage(
@@ -145,7 +146,7 @@ int run_predict(int argc, char** argv) {
     std::cerr << "pss predict: dropped " << log.dropped()
               << " syncs not newer than the one before\n";
 
-  const auto world = World::load(args.string("world"));
+  const auto world = load_world(args);
   const ValueIterationPlanner planner(*world);
   const auto predictor = make_predictor(kind, *world, planner);
 

@@ -6,6 +6,7 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/world_options.hpp"
 #include "pss/predictor/scene.hpp"
 #include "pss/predictor/sensors.hpp"
 #include "pss/predictor/world.hpp"
@@ -47,8 +48,7 @@ void add_sensor_overlays(const World& world, const Pose2& pose, SceneOverlays& o
 }  // namespace
 
 int run_render(int argc, char** argv) {
-  const std::vector<OptionSpec> specs = {
-      {"world", "W", "world manifest (.json), mesh, or ROS map (.yaml)"},
+  std::vector<OptionSpec> specs = {
       {"pose", "X,Y,THETA", "robot pose in the world (m, m, rad)"},
       {"camera", "NAME",
        "a named camera of the world, follow, top or onboard (default: the world's first camera, "
@@ -60,6 +60,7 @@ int run_render(int argc, char** argv) {
       {"gl", "osmesa|egl", "OpenGL backend (default: $PSS_GL, else osmesa)"},
       {"out", "F.png", "where to write the PNG"},
   };
+  prepend_world_options(specs);
   const Args args(specs, argc, argv);
   if (args.help()) {
     std::cout << usage("render",
@@ -84,7 +85,7 @@ int run_render(int argc, char** argv) {
   }
 
   // the world, the camera and the scene
-  const auto world = World::load(args.string("world"));
+  const auto world = load_world(args);
   const std::string camera = args.string_or("camera", default_camera(*world));
   const Camera cam = make_camera(*world, camera, pose, static_cast<double>(width) / height);
   Scene scene;

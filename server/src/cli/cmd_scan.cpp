@@ -3,6 +3,7 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/world_options.hpp"
 #include "cli/json_out.hpp"
 #include "pss/predictor/sensors.hpp"
 #include "pss/predictor/world.hpp"
@@ -18,13 +19,13 @@ nlohmann::json pose_json(double x, double y, double theta) {
 }  // namespace
 
 int run_scan(int argc, char** argv) {
-  const std::vector<OptionSpec> specs = {
-      {"world", "W", "world manifest (.json), mesh, or ROS map (.yaml)"},
+  std::vector<OptionSpec> specs = {
       {"pose", "X,Y,THETA", "robot pose in the world (m, m, rad)"},
       {"seed", "N", "seed of the sensor noise (default 1)"},
       {"noise", "on|off",
        "off: ideal sensors, no range noise, no specular reflection (default on)"},
   };
+  prepend_world_options(specs);
   const Args args(specs, argc, argv);
   if (args.help()) {
     std::cout << usage(
@@ -40,7 +41,7 @@ int run_scan(int argc, char** argv) {
     throw Error("--noise: expected on or off, got '" + noise + "'");
   const long seed = args.integer_or("seed", 1, 0, std::numeric_limits<long>::max());
   const Pose2 pose = parse_pose(args.string("pose"), "--pose");
-  const auto world = World::load(args.string("world"));
+  const auto world = load_world(args);
   if (auto problem = world->pose_problem(pose)) throw Error("--pose: " + *problem);
 
   SensorSimulator sim(*world);

@@ -10,6 +10,7 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/world_options.hpp"
 #include "pss/predictor/mission.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/robot.hpp"
@@ -25,8 +26,7 @@
 namespace pss::cli {
 
 int run_serve(int argc, char** argv) {
-  const std::vector<OptionSpec> specs = {
-      {"world", "W", "world manifest (.json), mesh, or ROS map (.yaml)"},
+  std::vector<OptionSpec> specs = {
       {"port", "N", "HTTP port (default 8080; 0: any free port, printed on start)"},
       {"bind", "ADDR", "address to listen on (default 127.0.0.1: this machine only)"},
       {"udp-port", "N", "also take sync messages as UDP datagrams on this port"},
@@ -44,6 +44,7 @@ int run_serve(int argc, char** argv) {
       {"demo", "", "add a demo robot driving the world's mission and posting syncs with loss"},
       {"demo-mission", "M", "the demo's mission (default samples/missions/office-delivery.json)"},
   };
+  prepend_world_options(specs);
   const Args args(specs, argc, argv);
   if (args.help()) {
     std::cout << usage(
@@ -98,7 +99,7 @@ int run_serve(int argc, char** argv) {
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
-  const auto world = World::load(args.string("world"));
+  const auto world = load_world(args);
   const ValueIterationPlanner planner(*world);
   std::optional<Mission> mission;
   if (args.flag("demo"))

@@ -6,6 +6,7 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
+#include "cli/world_options.hpp"
 #include "cli/reference_options.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/reference_robot.hpp"
@@ -15,11 +16,11 @@ namespace pss::cli {
 
 int run_simulate(int argc, char** argv) {
   std::vector<OptionSpec> specs = {
-      {"world", "W", "world manifest (.json), mesh, or ROS map (.yaml)"},
       {"mission", "M", "mission file: {\"start\":{..},\"goals\":[{\"x\",\"y\",\"dwell\"},..]}"},
       {"seed", "S", "seed of everything random in the run (default 1)"},
       {"out", "DIR", "output folder (created)"},
   };
+  prepend_world_options(specs);
   append_reference_options(specs);
   const Args args(specs, argc, argv);
   if (args.help()) {
@@ -37,7 +38,7 @@ int run_simulate(int argc, char** argv) {
   const auto seed =
       static_cast<std::uint64_t>(args.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
   const std::filesystem::path out = args.string("out");
-  const auto world = World::load(args.string("world"));
+  const auto world = load_world(args);
   const Mission mission = load_mission(args.string("mission"), *world);
   const ValueIterationPlanner planner(*world);
 

@@ -30,8 +30,10 @@ struct NamedCamera {
 class World {
  public:
   // Loads a manifest (.json), a ROS map (.yaml) or any mesh assimp reads. Throws pss::Error
-  // naming the file and the problem.
-  static std::unique_ptr<World> load(const std::filesystem::path& path);
+  // naming the file and the problem. The robot is `robot_model` (a description file) when
+  // given, else the manifest's, else the bundled B21.
+  static std::unique_ptr<World> load(const std::filesystem::path& path,
+                                     const std::filesystem::path& robot_model = {});
 
   // Builds a world from parts (tests build small worlds inline this way). The grid is projected
   // from the mesh unless one is given (a ROS map brings its own, cell for cell).
