@@ -15,6 +15,7 @@ add_library(pss_predictor
   src/reference_robot.cpp
   src/robot.cpp
   src/ros_map.cpp
+  src/sensor_overlays.cpp
   src/sensors.cpp
   src/sync_message.cpp
   src/world.cpp

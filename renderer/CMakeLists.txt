@@ -1,4 +1,5 @@
-# pss_renderer: off-screen OpenGL rendering of the world and the plain-data scene (OSMesa, EGL)
+# pss_renderer: off-screen OpenGL rendering of the world and the plain-data scene (OSMesa, EGL),
+# PNG and JPEG encoding
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 # every shader is validated, then all are embedded as string constants
@@ -6,6 +7,8 @@ set(pss_shader_dir ${PROJECT_SOURCE_DIR}/shaders)
 set(pss_shaders ${pss_shader_dir}/lit.vert ${pss_shader_dir}/lit.frag
                 ${pss_shader_dir}/flat.vert ${pss_shader_dir}/flat.frag)
 set(pss_shader_stamps)
+# the stamps' folder: Ninja makes an output's folder itself, the Makefile generators do not
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/shaders)
 foreach(shader IN LISTS pss_shaders)
   get_filename_component(name ${shader} NAME)
   set(stamp ${CMAKE_CURRENT_BINARY_DIR}/shaders/${name}.valid)
@@ -34,6 +37,7 @@ add_library(pss_renderer
   src/gl_api.cpp
   src/gl_context.cpp
   src/image.cpp
+  src/jpeg.cpp
   src/osmesa_context.cpp
   src/renderer.cpp
   src/scene_geometry.cpp
@@ -45,4 +49,4 @@ target_include_directories(pss_renderer PUBLIC include PRIVATE src)
 # libGL or libOpenGL
 target_link_libraries(pss_renderer
   PUBLIC pss::predictor pss_options
-  PRIVATE PkgConfig::OSMESA PkgConfig::EGL PNG::PNG)
+  PRIVATE PkgConfig::OSMESA PkgConfig::EGL PNG::PNG PkgConfig::TURBOJPEG)

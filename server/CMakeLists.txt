@@ -11,10 +11,12 @@ add_custom_command(
   VERBATIM)
 add_library(pss_server STATIC
   src/demo_robot.cpp
+  src/frame_routes.cpp
   src/http_server.cpp
   src/metrics.cpp
   src/render_pool.cpp
   src/service.cpp
+  src/stream_hub.cpp
   src/udp_intake.cpp
   ${pss_web_cpp}
 )

@@ -9,6 +9,7 @@
 
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/camera.hpp"
+#include "pss/server/frame_routes.hpp"
 #include "pss/server/metrics.hpp"
 #include "pss/server/render_pool.hpp"
 #include "pss/server/service.hpp"
@@ -37,25 +38,9 @@ void fail(httplib::Response& res, int status, const std::string& message) {
   res.set_content(error_json(message), "application/json");
 }
 
-std::string fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
 std::optional<double> number_param(const httplib::Request& req, const char* name) {
   if (!req.has_param(name)) return std::nullopt;
   return parse_query_number(req.get_param_value(name), name);
-}
-
-int size_param(const httplib::Request& req, const char* name, int fallback, int max) {
-  if (!req.has_param(name)) return fallback;
-  const std::string text = req.get_param_value(name);
-  const double v = parse_query_number(text, name);
-  if (v != std::floor(v) || v < 1 || v > max)
-    throw ServiceError(400, std::string(name) + ": expected an integer 1.." + std::to_string(max) +
-                                ", got '" + text.substr(0, 32) + "'");
-  return static_cast<int>(v);
 }
 
 std::string predictor_param(const httplib::Request& req, bool allow_both) {
@@ -111,12 +96,15 @@ HttpServer::HttpServer(Service& service, Metrics& metrics, RenderPool* pool, Htt
       metrics_(metrics),
       pool_(pool),
       options_(options),
+      frames_(std::make_unique<FrameRoutes>(service, pool, options)),
       server_(std::make_unique<httplib::Server>()) {
+  metrics_.set_stream_metrics([this] { return frames_->streams().prometheus(); });
   install();
 }
 
 HttpServer::~HttpServer() {
   stop();
+  metrics_.set_stream_metrics(nullptr);
 }
 
 std::string HttpServer::route_of(const std::string& path) {
@@ -127,12 +115,14 @@ std::string HttpServer::route_of(const std::string& path) {
     const auto slash = rest.find('/');
     if (slash != std::string::npos) {
       const auto tail = rest.substr(slash + 1);
-      if (tail == "sync" || tail == "state" || tail == "syncs" || tail == "frame.png")
+      if (tail == "sync" || tail == "state" || tail == "syncs" || tail == "frame.png" ||
+          tail == "frame.jpg" || tail == "stream.mjpeg")
         return robots + "/{id}/" + tail;
     }
     return "other";
   }
   if (path == "/api/v1/cameras" || path == "/healthz" || path == "/metrics") return path;
+  if (path == "/api/v1/plan.png" || path == "/stream" || path == "/snapshot") return path;
   if (viewer_asset(path) != nullptr) return "/";
   return "other";
 }
@@ -236,60 +226,18 @@ void HttpServer::install() {
                           "application/x-ndjson");
         }));
 
-  s.Get(R"(/api/v1/robots/([^/]+)/frame\.png)", guarded([this](const auto& req, auto& res) {
-          const World& world = service_.world();
-          const int width = size_param(req, "width", 640, options_.max_width);
-          const int height = size_param(req, "height", 480, options_.max_height);
-          const std::string predictor = predictor_param(req, true);
-          const std::string camera =
-              req.has_param("camera") ? req.get_param_value("camera") : default_camera(world);
-          const auto names = camera_names(world);
-          if (std::find(names.begin(), names.end(), camera) == names.end())
-            throw ServiceError(400, "camera: no camera '" + camera.substr(0, 64) + "'");
-          const Prediction p = service_.predict(req.matches[1].str(), number_param(req, "t"),
-                                                predictor != "extrapolation", predictor != "pss",
-                                                options_.frame_quantum);
-          if (pool_ == nullptr) throw ServiceError(503, "rendering is off in this server");
-          const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" +
-                                  fmt(p.sync.stamp) + "|" + fmt(p.t) + "|" + camera + "|" +
-                                  std::to_string(width) + "x" + std::to_string(height) + "|" +
-                                  predictor;
-          char etag[32];
-          std::snprintf(etag, sizeof etag, "\"%016zx\"", std::hash<std::string>{}(key));
-          res.set_header("ETag", etag);
-          res.set_header("Cache-Control", "no-cache");
-          res.set_header("X-PSS-Time", fmt(p.t));
-          if (req.get_header_value("If-None-Match") == etag) {
-            res.status = 304;
-            return;
-          }
-          auto frame = pool_->frame(key, [&] {
-            FrameJob job;
-            job.camera = camera;
-            job.width = width;
-            job.height = height;
-            if (p.pss) job.scene.robots.push_back({p.pss->pose, {1, 1, 1, 0}, false, "pss"});
-            if (p.extrapolation) {
-              if (p.pss)
-                job.scene.robots.push_back(ghost_robot(p.extrapolation->pose, 1, "extrapolation"));
-              else
-                job.scene.robots.push_back(
-                    {p.extrapolation->pose, {1, 1, 1, 0}, false, "extrapolation"});
-            }
-            job.scene.overlays.goal = p.sync.goal;
-            return job;
-          });
-          if (frame.wait_for(std::chrono::duration<double>(options_.frame_timeout)) !=
-              std::future_status::ready)
-            throw ServiceError(503, "the frame took too long");
-          // written straight from the cached buffer (no copy per response)
-          const PngPtr png = frame.get();
-          res.set_content_provider(
-              png->size(), "image/png",
-              [png](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-                return sink.write(reinterpret_cast<const char*>(png->data()) + offset, length);
-              });
-        }));
+  // frames and streams (frame_routes.cpp), with the ROS web_video_server aliases
+  const auto frames = [this](auto route) {
+    return [this, route](const httplib::Request& req, httplib::Response& res) {
+      (frames_.get()->*route)(req.matches[1].str(), req, res);
+    };
+  };
+  s.Get(R"(/api/v1/robots/([^/]+)/frame\.png)", guarded(frames(&FrameRoutes::png)));
+  s.Get(R"(/api/v1/robots/([^/]+)/frame\.jpg)", guarded(frames(&FrameRoutes::jpeg)));
+  s.Get(R"(/api/v1/robots/([^/]+)/stream\.mjpeg)", guarded(frames(&FrameRoutes::mjpeg)));
+  s.Get("/api/v1/plan.png", guarded([this](const auto& req, auto& res) { frames_->plan(req, res); }));
+  s.Get("/snapshot", guarded([this](const auto& req, auto& res) { frames_->snapshot(req, res); }));
+  s.Get("/stream", guarded([this](const auto& req, auto& res) { frames_->stream(req, res); }));
 
   s.Get("/api/v1/cameras", guarded([this](const auto&, auto& res) {
           const World& world = service_.world();
@@ -344,6 +292,10 @@ void HttpServer::install() {
   s.Options(".*", other);
 }
 
+const StreamHub& HttpServer::streams() const {
+  return frames_->streams();
+}
+
 int HttpServer::bind(const std::string& host, int port) {
   const int bound = port == 0 ? server_->bind_to_any_port(host.c_str())
                               : (server_->bind_to_port(host.c_str(), port) ? port : -1);
@@ -357,6 +309,7 @@ void HttpServer::start() {
 }
 
 void HttpServer::stop() {
+  if (frames_) frames_->stop();  // streams end first: no connection waits for its next tick
   if (server_) server_->stop();
   if (thread_.joinable()) thread_.join();
 }

@@ -88,6 +88,11 @@ void Metrics::set_queue_depth(std::function<std::size_t()> depth) {
   queue_depth_ = std::move(depth);
 }
 
+void Metrics::set_stream_metrics(std::function<std::string()> text) {
+  const std::lock_guard lock(mutex_);
+  stream_metrics_ = std::move(text);
+}
+
 std::uint64_t Metrics::requests(std::string_view route, int status) const {
   const std::lock_guard lock(mutex_);
   const auto it = requests_.find({std::string(route), status});
@@ -138,6 +143,7 @@ std::string Metrics::prometheus() const {
   out += "# HELP pss_frame_seconds Time to render and encode one frame.\n";
   out += "# TYPE pss_frame_seconds histogram\n";
   frame_time_.write(out, "pss_frame_seconds", "");
+  if (stream_metrics_) out += stream_metrics_();
   return out;
 }
 

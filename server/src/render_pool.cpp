@@ -9,6 +9,7 @@
 
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/image.hpp"
+#include "pss/renderer/jpeg.hpp"
 #include "pss/renderer/renderer.hpp"
 #include "pss/server/metrics.hpp"
 #include "pss/server/service.hpp"
@@ -37,7 +38,7 @@ void MappedAllocator<T>::deallocate(T* p, std::size_t n) {
 
 template struct MappedAllocator<std::uint8_t>;
 
-PngPtr FrameCache::get(const std::string& key) {
+FramePtr FrameCache::get(const std::string& key) {
   const std::lock_guard lock(mutex_);
   const auto it = index_.find(key);
   if (it == index_.end()) return nullptr;
@@ -45,16 +46,16 @@ PngPtr FrameCache::get(const std::string& key) {
   return it->second->second;
 }
 
-void FrameCache::put(const std::string& key, PngPtr png) {
+void FrameCache::put(const std::string& key, FramePtr frame) {
   const std::lock_guard lock(mutex_);
-  const std::size_t size = png->size() + key.size();
+  const std::size_t size = frame->size() + key.size();
   if (size > capacity_) return;
   if (const auto it = index_.find(key); it != index_.end()) {
     bytes_ -= it->second->second->size() + key.size();
     lru_.erase(it->second);
     index_.erase(it);
   }
-  lru_.emplace_front(key, std::move(png));
+  lru_.emplace_front(key, std::move(frame));
   index_[key] = lru_.begin();
   bytes_ += size;
   while (bytes_ > capacity_) {
@@ -117,12 +118,12 @@ std::size_t RenderPool::queue_depth() const {
   return queue_.size();
 }
 
-std::shared_future<PngPtr> RenderPool::frame(const std::string& key,
+std::shared_future<FramePtr> RenderPool::frame(const std::string& key,
                                              const std::function<FrameJob()>& job) {
-  if (PngPtr png = cache_.get(key)) {
+  if (FramePtr hit = cache_.get(key)) {
     metrics_.count_frame_cache(true);
-    std::promise<PngPtr> ready;
-    ready.set_value(std::move(png));
+    std::promise<FramePtr> ready;
+    ready.set_value(std::move(hit));
     return ready.get_future().share();
   }
   metrics_.count_frame_cache(false);
@@ -164,15 +165,17 @@ void RenderPool::work(std::promise<void> started) {
     try {
       const Image image =
           renderer->render(world_, p.job.scene, p.job.camera, p.job.width, p.job.height);
-      const std::vector<std::uint8_t> encoded = encode_png(image);
-      auto png = std::make_shared<const PngBytes>(encoded.begin(), encoded.end());
+      const std::vector<std::uint8_t> encoded = p.job.format == FrameFormat::jpeg
+                                                    ? encode_jpeg(image, p.job.quality)
+                                                    : encode_png(image);
+      auto frame = std::make_shared<const FrameBytes>(encoded.begin(), encoded.end());
       metrics_.record_frame(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
-      cache_.put(p.key, png);
+      if (p.job.cache) cache_.put(p.key, frame);
       lock.lock();
       in_flight_.erase(p.key);
       lock.unlock();
-      p.promise.set_value(std::move(png));
+      p.promise.set_value(std::move(frame));
     } catch (...) {
       lock.lock();
       in_flight_.erase(p.key);

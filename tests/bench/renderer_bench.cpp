@@ -8,6 +8,7 @@
 #include <map>
 
 #include "pss/predictor/world.hpp"
+#include "pss/renderer/jpeg.hpp"
 #include "pss/renderer/renderer.hpp"
 #include "test_util.hpp"
 
@@ -174,6 +175,29 @@ void BM_PngEncode(benchmark::State& state) {
 BENCHMARK(BM_PngEncode)
     ->ArgNames({"level", "filter"})
     ->ArgsProduct({{1, 2, 3, 4, 5, 6}, {0, 1, 2, 3}})
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+
+// a 640 x 480 office frame as JPEG (the streams' format): quality 80 must take at most 2 ms
+void BM_JpegEncode(benchmark::State& state) {
+  static const Image frame = [] {
+    const Scene scene = office_scene();
+    return renderer(GlBackend::osmesa)->render(office(), scene, "corridor", 640, 480);
+  }();
+  const int quality = static_cast<int>(state.range(0));
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    bytes = encode_jpeg(frame, quality).size();
+    benchmark::DoNotOptimize(bytes);
+  }
+  state.counters["jpeg_bytes"] = static_cast<double>(bytes);
+}
+BENCHMARK(BM_JpegEncode)
+    ->ArgName("quality")
+    ->Arg(50)
+    ->Arg(80)
+    ->Arg(95)
     ->Unit(benchmark::kMillisecond)
     ->MeasureProcessCPUTime()
     ->UseRealTime();

@@ -5,6 +5,7 @@ pss_add_test(renderer_tests
     contact_sheet_test.cpp
     gl_context_test.cpp
     image_test.cpp
+    jpeg_test.cpp
     renderer_test.cpp
     scene_geometry_test.cpp
   LIBS pss::renderer nlohmann_json::nlohmann_json

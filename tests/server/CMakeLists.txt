@@ -18,6 +18,8 @@ pss_add_test(server_tests
     server_http_test.cpp
     server_browser_test.cpp
     server_render_test.cpp
+    server_stream_test.cpp
+    stream_hub_test.cpp
   LIBS pss_server nlohmann_json::nlohmann_json
 )
 target_compile_definitions(server_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
@@ -27,3 +29,9 @@ add_dependencies(server_tests pss)
 add_executable(pss_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/server_load.cpp)
 target_link_libraries(pss_load PRIVATE pss::predictor PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
                                        Threads::Threads pss_options)
+
+# the streams' benchmark command: N MJPEG viewers of a running `pss serve`, frames on time
+add_executable(pss_stream_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/stream_load.cpp)
+target_include_directories(pss_stream_load PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(pss_stream_load PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+                                              Threads::Threads pss_options)

@@ -128,7 +128,7 @@ TEST_F(RenderServerTest, AFullQueueAnswers503WithRetryAfter) {
 
 TEST(FrameCache, EvictsTheLeastRecentlyUsedWithinItsBytes) {
   FrameCache cache(100);
-  const auto png = [](std::size_t n) { return std::make_shared<const PngBytes>(n, 0); };
+  const auto png = [](std::size_t n) { return std::make_shared<const FrameBytes>(n, 0); };
   cache.put("a", png(40));
   cache.put("b", png(40));
   ASSERT_NE(cache.get("a"), nullptr);  // a is now the most recent

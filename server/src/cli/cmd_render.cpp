@@ -1,6 +1,5 @@
 // pss render: one off-screen image of the world's robot at a pose, with optional ghosts of other
 // poses and the robot's simulated sensor readings drawn over the world.
-#include <cmath>
 #include <filesystem>
 #include <iostream>
 
@@ -8,44 +7,13 @@
 #include "cli/commands.hpp"
 #include "cli/world_options.hpp"
 #include "pss/predictor/scene.hpp"
-#include "pss/predictor/sensors.hpp"
+#include "pss/predictor/sensor_overlays.hpp"
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/camera.hpp"
 #include "pss/renderer/image.hpp"
 #include "pss/renderer/renderer.hpp"
 
 namespace pss::cli {
-
-namespace {
-
-// the ideal laser hits and sonar echoes of the robot at `pose`, in world coordinates
-void add_sensor_overlays(const World& world, const Pose2& pose, SceneOverlays& overlays) {
-  SensorSimulator sim(world);
-  const SensorReadings readings = sim.scan(pose, nullptr);
-  const RobotDescription& robot = world.robot();
-  const double c = std::cos(pose.theta), s = std::sin(pose.theta);
-  const auto to_world = [&](const SensorMount& m) {
-    return Eigen::Vector2d(pose.x + c * m.x - s * m.y, pose.y + s * m.x + c * m.y);
-  };
-  for (std::size_t l = 0; l < readings.lasers.size(); ++l) {
-    const SensorMount& m = robot.lasers[l].mount;
-    const Eigen::Vector2d o = to_world(m);
-    overlays.laser_z = m.z;
-    for (std::size_t i = 0; i < readings.lasers[l].ranges.size(); ++i) {
-      const double r = readings.lasers[l].ranges[i];
-      if (!std::isfinite(r)) continue;
-      const double a = pose.theta + m.theta + readings.lasers[l].angles[i];
-      overlays.laser_points.emplace_back(o.x() + r * std::cos(a), o.y() + r * std::sin(a));
-    }
-  }
-  for (std::size_t i = 0; i < readings.sonars.size(); ++i) {
-    const SonarSpec& spec = robot.sonars[i];
-    overlays.sonars.push_back({to_world(spec.mount), pose.theta + spec.mount.theta, spec.cone,
-                               readings.sonars[i].range, spec.mount.z});
-  }
-}
-
-}  // namespace
 
 int run_render(int argc, char** argv) {
   std::vector<OptionSpec> specs = {

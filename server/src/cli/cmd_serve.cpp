@@ -2,6 +2,7 @@
 // predicted states, sync logs and rendered frames for browser viewers — until SIGINT/SIGTERM.
 #include <malloc.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
@@ -39,6 +40,7 @@ int run_serve(int argc, char** argv) {
       {"render-queue", "N", "frame requests that may wait for a worker (default 32)"},
       {"frame-cache-mib", "MIB", "memory for cached PNG frames (default 32)"},
       {"max-robots", "N", "robot sessions at most (default 1000)"},
+      {"max-streams", "N", "MJPEG streams open at once (default 32; one more answers 503)"},
       {"live-predictors", "N",
        "robots whose PSS rollout stays in memory between requests (default 16; others rebuild it)"},
       {"demo", "", "add a demo robot driving the world's mission and posting syncs with loss"},
@@ -84,6 +86,11 @@ int run_serve(int argc, char** argv) {
   render_options.queue_capacity =
       static_cast<std::size_t>(args.integer_or("render-queue", 32, 16, 100000));
   render_options.cache_mib = args.number_or("frame-cache-mib", 32.0);
+  HttpOptions http_options;
+  http_options.max_streams =
+      static_cast<std::size_t>(args.integer_or("max-streams", 32, 0, 10000));
+  // every stream holds a connection thread: keep as many again for everything else
+  http_options.threads = std::max(http_options.threads, static_cast<int>(http_options.max_streams) + 32);
   if (!(render_options.cache_mib >= 0.0 && render_options.cache_mib <= 65536.0))
     throw Error("--frame-cache-mib: expected 0..65536");
 
@@ -110,7 +117,7 @@ int run_serve(int argc, char** argv) {
   Metrics metrics;
   Service service(*world, planner, service_options, metrics);
   RenderPool pool(*world, render_options, metrics);
-  HttpServer http(service, metrics, &pool);
+  HttpServer http(service, metrics, &pool, http_options);
   const int bound = http.bind(bind, port);
   std::unique_ptr<UdpIntake> udp;
   if (udp_port >= 0) udp = std::make_unique<UdpIntake>(service, metrics, bind, udp_port);

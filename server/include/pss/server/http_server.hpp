@@ -1,5 +1,5 @@
-// The HTTP API of DESIGN.md on cpp-httplib: sync intake, robots, state, syncs, frame.png,
-// cameras, the embedded browser viewer, /healthz and /metrics. Every handler catches everything
+// The HTTP API of DESIGN.md on cpp-httplib: sync intake, robots, state, syncs, frames and
+// streams (frame_routes.hpp), cameras, the embedded browser viewer, /healthz and /metrics. Every handler catches everything
 // at its boundary: a ServiceError answers its status, any other failure 500, always as
 // {"error": "..."}; cpp-httplib's own errors (404, 413, ...) get the same JSON body.
 //
@@ -20,6 +20,8 @@ namespace pss {
 class Service;
 class Metrics;
 class RenderPool;
+class FrameRoutes;
+class StreamHub;
 
 struct HttpOptions {
   int threads = 64;                  // connection threads (keep-alive holds one each)
@@ -27,6 +29,7 @@ struct HttpOptions {
   int max_width = 1920, max_height = 1080;
   double frame_quantum = 0.05;  // s: frame times are rounded to this after the sync
   double frame_timeout = 30.0;  // s a request waits for its frame
+  std::size_t max_streams = 32;  // MJPEG streams open at once; one more answers 503
 };
 
 class HttpServer {
@@ -45,6 +48,8 @@ class HttpServer {
 
   // the metrics label of a request path: its route pattern, or "other"
   static std::string route_of(const std::string& path);
+  // the MJPEG streams (stream.mjpeg and /stream)
+  const StreamHub& streams() const;
 
  private:
   void install();
@@ -53,6 +58,7 @@ class HttpServer {
   Metrics& metrics_;
   RenderPool* pool_;
   HttpOptions options_;
+  std::unique_ptr<FrameRoutes> frames_;  // frame.png, frame.jpg, stream.mjpeg, plan.png
   std::unique_ptr<httplib::Server> server_;
   std::thread thread_;
 };

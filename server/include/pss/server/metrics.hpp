@@ -1,6 +1,6 @@
 // Service metrics in the Prometheus text exposition format: HTTP requests by route and status,
 // request latency histograms per route, sync messages accepted / dropped as stale / refused per
-// transport, bad UDP datagrams, the render queue depth and the frame render time. Thread-safe;
+// transport, bad UDP datagrams, the render queue depth, the frame render time and the streams. Thread-safe;
 // one Metrics object is shared by the HTTP server, the UDP intake and the render pool.
 #pragma once
 
@@ -43,6 +43,8 @@ class Metrics {
   void count_render_rejected();
   // called when the metrics are written: the number of render jobs waiting
   void set_queue_depth(std::function<std::size_t()> depth);
+  // called when the metrics are written: more exposition text (the MJPEG streams' metrics)
+  void set_stream_metrics(std::function<std::string()> text);
 
   std::uint64_t requests(std::string_view route, int status) const;
   std::uint64_t syncs(std::string_view transport, SyncOutcome outcome) const;
@@ -60,6 +62,7 @@ class Metrics {
   Histogram frame_time_;
   std::uint64_t cache_hits_ = 0, cache_misses_ = 0, render_rejected_ = 0;
   std::function<std::size_t()> queue_depth_;
+  std::function<std::string()> stream_metrics_;
 };
 
 }  // namespace pss

@@ -1,9 +1,9 @@
 // Rendering off the request threads: a pool of render workers, each owning its own Renderer and
 // so its own GL context (one context per thread, see gl_context.hpp), fed from one bounded
 // queue. A full queue answers ServiceError 503 at once instead of growing the latency without
-// bound. Encoded PNGs are cached by key (robot, sync, quantised time, camera, size, predictor)
-// in an LRU bounded in bytes, and identical requests that arrive while the frame is being drawn
-// wait for that one render instead of queueing another.
+// bound. Encoded frames (PNG or JPEG) are cached by key (robot, sync, quantised time, camera,
+// size, predictor, format) in an LRU bounded in bytes, and identical requests that arrive while
+// the frame is being drawn wait for that one render instead of queueing another.
 #pragma once
 
 #include <condition_variable>
@@ -40,21 +40,22 @@ struct MappedAllocator {
   bool operator==(const MappedAllocator&) const { return true; }
 };
 
-using PngBytes = std::vector<std::uint8_t, MappedAllocator<std::uint8_t>>;
-using PngPtr = std::shared_ptr<const PngBytes>;
+// one encoded frame, PNG or JPEG
+using FrameBytes = std::vector<std::uint8_t, MappedAllocator<std::uint8_t>>;
+using FramePtr = std::shared_ptr<const FrameBytes>;
 
-// LRU of encoded frames, bounded by the total size of the PNGs (plus their keys).
+// LRU of encoded frames, bounded by their total size (plus their keys).
 class FrameCache {
  public:
   explicit FrameCache(std::size_t capacity_bytes) : capacity_(capacity_bytes) {}
-  PngPtr get(const std::string& key);
-  void put(const std::string& key, PngPtr png);
+  FramePtr get(const std::string& key);
+  void put(const std::string& key, FramePtr png);
   std::size_t bytes() const;
   std::size_t entries() const;
   std::size_t capacity() const { return capacity_; }
 
  private:
-  using Entry = std::pair<std::string, PngPtr>;
+  using Entry = std::pair<std::string, FramePtr>;
   mutable std::mutex mutex_;
   std::size_t capacity_;
   std::size_t bytes_ = 0;
@@ -62,12 +63,17 @@ class FrameCache {
   std::unordered_map<std::string, std::list<Entry>::iterator> index_;
 };
 
-// What one worker draws.
+enum class FrameFormat { png, jpeg };
+
+// What one worker draws, and how it is encoded.
 struct FrameJob {
   Scene scene;
   std::string camera;
   int width = 640;
   int height = 480;
+  FrameFormat format = FrameFormat::png;
+  int quality = 80;    // JPEG quality 1..100
+  bool cache = true;   // false: a frame nobody asks for again (a stream's), shared only in flight
 };
 
 struct RenderPoolOptions {
@@ -86,10 +92,10 @@ class RenderPool {
   RenderPool(const RenderPool&) = delete;
   RenderPool& operator=(const RenderPool&) = delete;
 
-  // The PNG for `key`: cached, shared with an identical render in flight, or drawn from
+  // The encoded frame for `key`: cached, shared with an identical render in flight, or drawn from
   // job() by a worker. Throws ServiceError 503 when the queue is full. The future throws
   // pss::Error when the render fails (an unknown camera, say).
-  std::shared_future<PngPtr> frame(const std::string& key, const std::function<FrameJob()>& job);
+  std::shared_future<FramePtr> frame(const std::string& key, const std::function<FrameJob()>& job);
 
   std::size_t queue_depth() const;
   const FrameCache& cache() const { return cache_; }
@@ -99,7 +105,7 @@ class RenderPool {
   struct Pending {
     std::string key;
     FrameJob job;
-    std::promise<PngPtr> promise;
+    std::promise<FramePtr> promise;
   };
   void work(std::promise<void> started);
 
@@ -110,7 +116,7 @@ class RenderPool {
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<Pending> queue_;
-  std::unordered_map<std::string, std::shared_future<PngPtr>> in_flight_;
+  std::unordered_map<std::string, std::shared_future<FramePtr>> in_flight_;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 };

@@ -113,6 +113,7 @@ class Service {
 
   double now() const;  // robot time: the clock plus the offset
   const World& world() const { return world_; }
+  const ValueIterationPlanner& planner() const { return planner_; }
   const ServiceOptions& options() const { return options_; }
   bool requires_token() const { return options_.sync_token.has_value(); }
 
