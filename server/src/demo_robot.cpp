@@ -49,8 +49,10 @@ void DemoRobot::run() {
     if (run.syncs.empty()) return;
     Rng rng(options_.seed);
     const std::optional<std::string> token = service_.options().sync_token;
-    // each lap: the run's stamps moved to start now on the service's clock
-    for (std::uint64_t lap = 0;; ++lap) {
+    // each lap: the run's stamps moved to start now on the service's clock; packets are
+    // numbered as they are sent, so a lost one leaves a gap in seq
+    std::uint64_t packet = 0;
+    for (;;) {
       const double shift = service_.now() - run.syncs.front().stamp;
       double next_post = run.syncs.front().stamp;
       for (const SyncMessage& original : run.syncs) {
@@ -58,7 +60,7 @@ void DemoRobot::run() {
         next_post = original.stamp + options_.period;
         SyncMessage m = original;
         m.stamp += shift;
-        if (m.seq) *m.seq += lap * run.syncs.size();
+        m.seq = packet++;
         if (!sleep_until_robot_time(m.stamp)) return;
         if (rng.uniform() < options_.loss) continue;  // lost on the way
         try {

@@ -21,6 +21,7 @@ const view = {
   robotRadius: 0.26,      // m: the B21's; markers are never drawn smaller than a few pixels
   streams: query.get("stream") !== "0",
   frameSize: [640, 480],
+  planAspect: 4 / 3,      // width / height of the plan: the world's
 };
 
 async function getJson(url) {
@@ -166,9 +167,14 @@ async function refreshSyncs() {
 
 // ---- the plan ----
 
+// the plan at the world's aspect; a long building gets the plan across the whole width
 async function loadPlan() {
   try {
-    const r = await fetch(api + "/plan.png?width=800&height=600");
+    const health = await getJson("/healthz");
+    const [x0, y0, x1, y1] = health.area;
+    view.planAspect = Math.min(6, Math.max(0.75, (x1 - x0) / Math.max(1e-6, y1 - y0)));
+    $("main").classList.toggle("wide-world", view.planAspect >= 1.8);
+    const r = await fetch(api + "/plan.png?width=1200&height=" + Math.round(1200 / view.planAspect));
     if (!r.ok) throw new Error("plan.png: " + r.status);
     const bounds = r.headers.get("X-PSS-Bounds").split(",").map(Number);
     const image = new Image();
@@ -214,9 +220,13 @@ function drawRobot(g, canvas, pose, fill, options = {}) {
 
 function drawPlan() {
   const canvas = $("plan");
-  const cssWidth = canvas.clientWidth || 640;
+  // as wide as its panel, but a long building's plan leaves room for the views below it
+  const wide = $("main").classList.contains("wide-world") && !$("side").checked;
+  const room = canvas.parentElement.clientWidth - 16 || 640;
+  const cssWidth = Math.min(room, (wide ? 0.28 : 0.7) * window.innerHeight * view.planAspect);
+  if (canvas.style.width !== cssWidth + "px") canvas.style.width = cssWidth + "px";
   const w = Math.round(cssWidth * (window.devicePixelRatio || 1));
-  const h = Math.round(w * 3 / 4);
+  const h = Math.round(w / view.planAspect);
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
   const g = canvas.getContext("2d");
   g.fillStyle = "#000";
