@@ -22,7 +22,8 @@ pss_add_test(server_tests
     stream_hub_test.cpp
   LIBS pss_server nlohmann_json::nlohmann_json
 )
-target_compile_definitions(server_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
+target_compile_definitions(server_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
+                                                 PSS_BROWSER_DIR="${PROJECT_SOURCE_DIR}/tests/browser")
 add_dependencies(server_tests pss)
 
 # the service's load test against a running `pss serve` (a tool with a report, not a test)

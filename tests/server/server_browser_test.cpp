@@ -1,11 +1,13 @@
 // The browser viewer in a real headless browser: Debian's chromium driven over the DevTools
-// protocol (on a pipe, by a small node script written next to the test output). The page loads,
-// its image updates after a new sync, and the console shows no errors.
+// protocol by tests/browser/viewer_test.mjs (node). The default view shows the robot (its
+// pixels differ from a render without it), the MJPEG stream updates after a new sync, the fleet
+// list follows a new robot, side by side is side by side at 1280 wide, a phone's width scrolls
+// only vertically, and the console shows no errors.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -13,100 +15,19 @@
 #include "gtest/gtest.h"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/world.hpp"
+#include "pss/renderer/camera.hpp"
 #include "pss/renderer/gl_context.hpp"
+#include "pss/renderer/image.hpp"
+#include "pss/renderer/renderer.hpp"
 #include "pss/server/http_server.hpp"
 #include "pss/server/metrics.hpp"
 #include "pss/server/render_pool.hpp"
 #include "pss/server/service.hpp"
+#include "pss/server/stream_hub.hpp"
 #include "test_util.hpp"
-
-// after Eigen (see http_server.cpp)
-#include <httplib.h>
 
 namespace pss {
 namespace {
-
-// node driver: CHROMIUM PROFILE_DIR VIEWER_URL SYNC_URL SECOND_SYNC_BODY; prints one JSON line
-constexpr const char* kDriver = R"JS(
-import { spawn } from "node:child_process";
-const [chromium, profile, url, syncUrl, body2] = process.argv.slice(2);
-const proc = spawn(chromium, ["--headless=new", "--no-sandbox", "--disable-gpu",
-  "--disable-dev-shm-usage", "--no-first-run", "--remote-debugging-pipe",
-  "--user-data-dir=" + profile, "about:blank"],
-  { stdio: ["ignore", "ignore", "ignore", "pipe", "pipe"] });
-const toBrowser = proc.stdio[3], fromBrowser = proc.stdio[4];
-let nextId = 0, buffer = Buffer.alloc(0);
-const pending = new Map(), errors = [];
-fromBrowser.on("data", (chunk) => {
-  buffer = Buffer.concat([buffer, chunk]);
-  let end;
-  while ((end = buffer.indexOf(0)) >= 0) {
-    const msg = JSON.parse(buffer.subarray(0, end).toString());
-    buffer = buffer.subarray(end + 1);
-    if (msg.id !== undefined && pending.has(msg.id)) {
-      const p = pending.get(msg.id);
-      pending.delete(msg.id);
-      if (msg.error) p.reject(new Error(JSON.stringify(msg.error))); else p.resolve(msg.result);
-    } else if (msg.method === "Runtime.exceptionThrown") {
-      errors.push("exception: " + JSON.stringify(msg.params.exceptionDetails).slice(0, 300));
-    } else if (msg.method === "Runtime.consoleAPICalled" && msg.params.type === "error") {
-      errors.push("console.error: " + JSON.stringify(msg.params.args).slice(0, 300));
-    } else if (msg.method === "Log.entryAdded" && msg.params.entry.level === "error") {
-      errors.push("log: " + msg.params.entry.text + " " + (msg.params.entry.url || ""));
-    }
-  }
-});
-function send(method, params = {}, sessionId = undefined) {
-  const id = ++nextId;
-  toBrowser.write(JSON.stringify({ id, method, params, sessionId }) + "\0");
-  return new Promise((resolve, reject) => pending.set(id, { resolve, reject }));
-}
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-const result = { ok: false, errors };
-try {
-  const { targetId } = await send("Target.createTarget", { url: "about:blank" });
-  const { sessionId } = await send("Target.attachToTarget", { targetId, flatten: true });
-  for (const domain of ["Runtime", "Log", "Page"]) await send(domain + ".enable", {}, sessionId);
-  await send("Page.navigate", { url }, sessionId);
-  const evaluate = async (expression) => (await send("Runtime.evaluate",
-    { expression, returnByValue: true, awaitPromise: true }, sessionId)).result.value;
-  const frameHash = `(() => {
-    const img = document.getElementById("frame");
-    if (!img || !img.complete || !img.naturalWidth) return null;
-    const c = document.createElement("canvas");
-    c.width = img.naturalWidth; c.height = img.naturalHeight;
-    const g = c.getContext("2d");
-    g.drawImage(img, 0, 0);
-    const d = g.getImageData(0, 0, c.width, c.height).data;
-    let h = 0;
-    for (let i = 0; i < d.length; i += 4) h = (h * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) >>> 0;
-    return { hash: h, frames: Number(img.dataset.frames || 0),
-             status: document.getElementById("status").textContent,
-             caption: document.getElementById("left-caption").textContent };
-  })()`;
-  const waitFor = async (what, test, seconds) => {
-    for (const end = Date.now() + seconds * 1000; Date.now() < end; await sleep(200)) {
-      const v = await evaluate(frameHash);
-      if (v && test(v)) return v;
-    }
-    throw new Error("timed out waiting for " + what);
-  };
-  const first = await waitFor("two frames", (v) => v.frames >= 2, 60);
-  result.title = await evaluate("document.title");
-  result.first = first;
-  const posted = await fetch(syncUrl, { method: "POST", body: body2,
-    headers: { "Content-Type": "application/json" } });
-  result.posted = posted.status;
-  result.second = await waitFor("a new image", (v) => v.hash !== first.hash, 60);
-  await sleep(1000);  // a few more polls, for late console errors
-  result.ok = errors.length === 0;
-} catch (e) {
-  result.failure = String(e);
-}
-proc.kill("SIGKILL");
-console.log(JSON.stringify(result));
-process.exit(result.ok ? 0 : 1);
-)JS";
 
 std::string find_chromium() {
   for (const char* p : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
@@ -114,15 +35,26 @@ std::string find_chromium() {
   return {};
 }
 
-std::string sync_body(double stamp, double x) {
+std::string sync_body(double stamp, double x, std::uint64_t seq) {
   std::ostringstream s;
   s.precision(17);
-  s << R"({"stamp": )" << stamp << R"(, "pose": {"x": )" << x
+  s << R"({"stamp": )" << stamp << R"(, "seq": )" << seq << R"(, "pose": {"x": )" << x
     << R"(, "y": 0.0, "theta": 0.0}, "velocity": {"v": 0.0, "omega": 0.0}})";
   return s.str();
 }
 
-TEST(ServerBrowser, ViewerLoadsAndUpdatesAfterANewSync) {
+// pixels whose colours differ by more than `threshold` (sum over r, g, b)
+double differing_fraction(const Image& a, const Image& b, int threshold) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i + 2 < a.pixels.size(); i += 3) {
+    const int d = std::abs(a.pixels[i] - b.pixels[i]) + std::abs(a.pixels[i + 1] - b.pixels[i + 1]) +
+                  std::abs(a.pixels[i + 2] - b.pixels[i + 2]);
+    if (d > threshold) ++n;
+  }
+  return static_cast<double>(n) / static_cast<double>(a.pixels.size() / 3);
+}
+
+TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
   const std::string chromium = find_chromium();
   ASSERT_FALSE(chromium.empty())
       << "chromium is not installed: run scripts/setup.sh (it installs chromium for this test)";
@@ -140,37 +72,84 @@ TEST(ServerBrowser, ViewerLoadsAndUpdatesAfterANewSync) {
   const int port = http.bind("127.0.0.1", 0);
   http.start();
 
-  // a robot standing still (extrapolation: the image changes only with a new sync)
+  // a robot standing still in the corridor: PSS keeps it where its sync put it
   const double now = service.now();
-  ASSERT_EQ(service.submit_sync("viewer", sync_body(now, 3.0), std::nullopt, "http").accepted,
-            true);
+  ASSERT_TRUE(service.submit_sync("viewer", sync_body(now, 3.0, 1), std::nullopt, "http").accepted);
 
   const auto dir = test::output_dir() / "server_browser";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "profile");
-  const auto driver = dir / "driver.mjs";
-  std::ofstream(driver) << kDriver;
   const std::string base = "http://127.0.0.1:" + std::to_string(port);
-  const std::string command =
-      "node " + driver.string() + " " + chromium + " " + (dir / "profile").string() + " '" + base +
-      "/?robot=viewer&camera=top&predictor=extrapolation&rate=500' " + base +
-      "/api/v1/robots/viewer/sync '" + sync_body(now + 1.0, 9.0) + "'";
+  const std::string command = "node " PSS_BROWSER_DIR "/viewer_test.mjs " + chromium + " " +
+                              (dir / "profile").string() + " " + base + " " + dir.string() +
+                              " '" + sync_body(now + 1.0, 9.0, 2) + "' '" +
+                              sync_body(now + 1.0, 12.0, 1) + "'";
   FILE* pipe = popen(command.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string output;
   char buf[4096];
   while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
   const int rc = pclose(pipe);
+  const StreamCounters streams = http.streams().counters();
   http.stop();
   const auto result = nlohmann::json::parse(output, nullptr, false);
   ASSERT_TRUE(result.is_object()) << output;
   EXPECT_EQ(rc, 0) << output;
   EXPECT_EQ(result["ok"], true) << output;
-  EXPECT_EQ(result["title"], "PSS viewer");
-  EXPECT_EQ(result["posted"], 200);
   EXPECT_TRUE(result["errors"].empty()) << result["errors"].dump();
-  EXPECT_NE(result["second"]["caption"].get<std::string>().find("x 9.00"), std::string::npos)
-      << output;
+  ASSERT_FALSE(result.contains("failure")) << result["failure"];
+  EXPECT_EQ(result["title"], "PSS viewer");
+
+  // 1. the default view follows the robot, and the robot is on the plan: most pixels of its
+  //    marker (an 11 x 11 square round its pose) differ from the plan without robots
+  EXPECT_EQ(result["camera"], "follow");
+  EXPECT_GT(result["plan"]["differ"].get<int>(), result["plan"]["total"].get<int>() / 2)
+      << result["plan"].dump();
+  // and in the 3D view: the frame shown is the follow camera's render with the robot (JPEG and
+  // the browser's decoder: a few levels per pixel, edges ringing), and differs from the same
+  // view rendered without it where the robot stands (the B21 covers about 4% of this view)
+  const Image shown = read_png(dir / "default_frame.png");
+  ASSERT_EQ(shown.width, 640);
+  ASSERT_EQ(shown.height, 480);
+  const Pose2 pose{3.0, 0.0, 0.0};
+  const Camera camera = make_camera(*world, "follow", pose, 640.0 / 480.0);
+  Renderer renderer(gl_backend_from_env(GlBackend::osmesa));
+  Scene with;
+  with.robots.push_back({pose, {1, 1, 1, 0}, false, "pss"});
+  with.robots.push_back(ghost_robot(pose, 1, "extrapolation"));
+  const Image expected = renderer.render(*world, with, camera, 640, 480);
+  const Image empty = renderer.render(*world, Scene{}, camera, 640, 480);
+  // JPEG at quality 80: under 1% of the pixels off by more than 60 of 765 (block edges)
+  EXPECT_LT(differing_fraction(shown, expected, 60), 0.01);
+  EXPECT_GT(differing_fraction(shown, empty, 60), 0.02);
+  EXPECT_GT(differing_fraction(expected, empty, 60), 0.02);
+
+  // 2. the frames came by the stream and it updated after the new sync
+  EXPECT_EQ(result["posted"], 200);
+  EXPECT_EQ(result["second"]["mode"], "stream") << result["second"].dump();
+  EXPECT_NE(result["second"]["src"].get<std::string>().find("/stream.mjpeg?"), std::string::npos);
+  EXPECT_NE(result["second"]["hash"], result["first"]["hash"]);
+  EXPECT_GT(streams.delivered, 10u);
+
+  // 3. the fleet list and the robot menu follow a new robot
+  EXPECT_EQ(result["posted_new"], 200);
+  EXPECT_EQ(result["fleet"], nlohmann::json({"newcomer", "viewer"}));
+  EXPECT_EQ(result["options"], nlohmann::json({"newcomer", "viewer"}));
+
+  // 4. side by side at 1280 wide: on one row, next to each other, each nearly half the width
+  const auto& side = result["side"];
+  EXPECT_NEAR(side["left"][1].get<double>(), side["right"][1].get<double>(), 1.0) << side.dump();
+  EXPECT_GT(side["right"][0].get<double>(),
+            side["left"][0].get<double>() + side["left"][2].get<double>());
+  EXPECT_GT(side["left"][2].get<double>(), 560.0);
+  EXPECT_GT(side["right"][2].get<double>(), 560.0);
+  EXPECT_LE(side["scroll_width"].get<double>(), 1280.0);
+
+  // 5. a phone's width: nothing wider than the screen
+  const auto& phone = result["phone"];
+  EXPECT_LE(phone["scroll_width"].get<double>(), 390.0) << phone.dump();
+  EXPECT_LE(phone["frame_width"].get<double>(), 390.0);
+  EXPECT_LE(phone["plan_width"].get<double>(), 390.0);
 }
 
 }  // namespace

@@ -1,0 +1,113 @@
+// The browser viewer in headless chromium, driven by the browser test (server_browser_test.cpp):
+//   node viewer_test.mjs CHROMIUM PROFILE BASE_URL OUT_DIR MOVE_BODY NEW_ROBOT_BODY
+// The server has one robot, "viewer", standing still. Checks, in order: the default view shows
+// it (its marker on the plan differs from the plan without robots; the 3D frame is written to
+// OUT_DIR/default_frame.png for the test to compare with renders with and without the robot);
+// the frames come by the MJPEG stream and update after MOVE_BODY is posted; the fleet list
+// follows a new robot (NEW_ROBOT_BODY, robot "newcomer"); v puts the two views side by side at
+// 1280 wide; a phone's width scrolls only vertically; no console errors. Prints one JSON line.
+import { writeFileSync } from "node:fs";
+import { Page, sleep } from "./cdp.mjs";
+
+const [chromium, profile, base, out, moveBody, newBody] = process.argv.slice(2);
+const result = { ok: false };
+const page = await Page.open(chromium, profile, 1280, 800);
+const post = (robot, body) => fetch(base + "/api/v1/robots/" + robot + "/sync",
+  { method: "POST", body, headers: { "Content-Type": "application/json" } }).then((r) => r.status);
+
+// a hash of what an image element shows now (a stream's current frame included)
+const imageHash = (id) => `(() => {
+  const img = document.getElementById("${id}");
+  if (!img || !img.naturalWidth) return null;
+  const c = document.createElement("canvas");
+  c.width = img.naturalWidth; c.height = img.naturalHeight;
+  const g = c.getContext("2d");
+  g.drawImage(img, 0, 0);
+  const d = g.getImageData(0, 0, c.width, c.height).data;
+  let h = 0, lit = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    h = (h * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) >>> 0;
+    if (d[i] + d[i + 1] + d[i + 2] > 30) ++lit;
+  }
+  return { hash: h, lit, width: c.width, mode: img.dataset.mode || "", src: img.src,
+           caption: document.getElementById("left-caption").textContent };
+})()`;
+
+try {
+  await page.navigate(base + "/");
+  result.title = await page.waitFor("the page", "document.title", (t) => t === "PSS viewer", 30);
+
+  // 1. the default view: the robot selected, on the plan and in a 3D frame with content
+  const first = await page.waitFor("a frame of the robot", imageHash("frame"),
+    (v) => v && v.lit > 1000 && v.caption.includes("x 3.00"), 60);
+  result.first = first;
+  result.camera = await page.evaluate(`document.getElementById("camera").value`);
+  await page.waitFor("the plan", "!!view.plan && !!view.selected", (v) => v, 30);
+  result.plan = await page.evaluate(`(() => {
+    const c = document.getElementById("plan"), g = c.getContext("2d");
+    const [px, py] = planPoint(c, view.selected.x, view.selected.y);
+    const o = document.createElement("canvas");
+    o.width = c.width; o.height = c.height;
+    const h = o.getContext("2d");
+    h.drawImage(view.plan.image, 0, 0, c.width, c.height);
+    let differ = 0, total = 0;
+    for (let dy = -5; dy <= 5; ++dy) for (let dx = -5; dx <= 5; ++dx) {
+      const a = g.getImageData(px + dx, py + dy, 1, 1).data, b = h.getImageData(px + dx, py + dy, 1, 1).data;
+      ++total;
+      if (Math.abs(a[0] - b[0]) + Math.abs(a[1] - b[1]) + Math.abs(a[2] - b[2]) > 60) ++differ;
+    }
+    return { differ, total, px, py, width: c.width, height: c.height };
+  })()`);
+  const png = await page.evaluate(`(() => {
+    const img = document.getElementById("frame");
+    const c = document.createElement("canvas");
+    c.width = img.naturalWidth; c.height = img.naturalHeight;
+    c.getContext("2d").drawImage(img, 0, 0);
+    return c.toDataURL("image/png").split(",")[1];
+  })()`);
+  writeFileSync(out + "/default_frame.png", Buffer.from(png, "base64"));
+  await page.screenshot(out + "/default_view.png");
+
+  // 2. the stream updates: the robot moves to x = 9
+  result.posted = await post("viewer", moveBody);
+  result.second = await page.waitFor("the streamed frame to change", imageHash("frame"),
+    (v) => v && v.hash !== first.hash && v.caption.includes("x 9.00"), 60);
+
+  // 3. the fleet list follows a new robot
+  result.posted_new = await post("newcomer", newBody);
+  result.fleet = await page.waitFor("the new robot in the list",
+    `[...document.querySelectorAll("#fleet li")].map((li) => li.dataset.robot)`,
+    (ids) => ids.includes("newcomer"), 30);
+  result.options = await page.evaluate(`[...document.getElementById("robot").options].map((o) => o.value)`);
+
+  // 4. side by side at 1280 wide (the v key)
+  await page.key("v");
+  await page.waitFor("the second view", imageHash("frame2"), (v) => v && v.lit > 1000, 60);
+  result.side = await page.evaluate(`(() => {
+    const a = document.getElementById("frame").getBoundingClientRect();
+    const b = document.getElementById("frame2").getBoundingClientRect();
+    return { left: [a.left, a.top, a.width], right: [b.left, b.top, b.width],
+             scroll_width: document.scrollingElement.scrollWidth };
+  })()`);
+  await page.screenshot(out + "/side_by_side.png");
+  await page.key("v");
+
+  // 5. a phone's width: one column, nothing wider than the screen
+  await page.resize(390, 844);
+  await sleep(1500);
+  result.phone = await page.evaluate(`(() => ({
+    scroll_width: document.scrollingElement.scrollWidth,
+    frame_width: document.getElementById("frame").getBoundingClientRect().width,
+    plan_width: document.getElementById("plan").getBoundingClientRect().width }))()`);
+  await page.screenshot(out + "/phone.png");
+
+  await sleep(1000);  // a few more polls, for late console errors
+  result.errors = page.errors;
+  result.ok = page.errors.length === 0;
+} catch (e) {
+  result.failure = String(e);
+  result.errors = page.errors;
+}
+page.close();
+console.log(JSON.stringify(result));
+process.exit(result.ok ? 0 : 1);
