@@ -46,3 +46,34 @@ add_subdirectory(server)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
+
+# install: pss, the bundled models and samples (PREFIX/share/pss, where an installed pss looks),
+# the systemd unit and an example of its environment file
+include(GNUInstallDirs)
+install(TARGETS pss RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pss/models
+        FILES_MATCHING PATTERN "*.json" PATTERN "*.obj" PATTERN "*.mtl" PATTERN "*.md")
+install(DIRECTORY samples/missions samples/experiment DESTINATION ${CMAKE_INSTALL_DATADIR}/pss/samples
+        PATTERN "__pycache__" EXCLUDE)
+install(FILES deploy/pss.service DESTINATION lib/systemd/system)
+install(FILES deploy/pss.env DESTINATION ${CMAKE_INSTALL_DATADIR}/pss)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+# cpack: a Debian package whose Depends come from the libraries pss links (dpkg-shlibdeps)
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME pss)
+set(CPACK_PACKAGE_VENDOR "PSS developers")
+set(CPACK_PACKAGE_CONTACT "PSS developers <pss@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
+set(CPACK_PACKAGE_DESCRIPTION
+    "Predicts where a remote robot is between sparse, lossy sync packets by simulating its planner,\n"
+    "collision avoidance and sensors (predictive simulation scheme), and renders it off-screen\n"
+    "(OSMesa or EGL) for browser viewers, MJPEG dashboards and frame comparisons.")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# Mesa's drivers are loaded at run time (EGL), not linked: recommended, not found by shlibdeps
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "libegl-mesa0, libgl1-mesa-dri")
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-matplotlib")
+include(CPack)

@@ -6,6 +6,8 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config git
+  # the Debian package (cpack: dpkg-shlibdeps finds its Depends)
+  dpkg-dev file
   # world model, ray casting, images
   libeigen3-dev libassimp-dev libembree-dev libpng-dev libturbojpeg0-dev
   # off-screen OpenGL: OSMesa and EGL (Mesa's llvmpipe on a CPU), GLSL validation at build time

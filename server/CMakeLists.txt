@@ -45,3 +45,4 @@ target_link_libraries(pss_cli PUBLIC pss::predictor pss::renderer pss_server pss
 
 add_executable(pss src/main.cpp)
 target_link_libraries(pss PRIVATE pss_cli)
+target_compile_definitions(pss PRIVATE PSS_VERSION="${PROJECT_VERSION}")

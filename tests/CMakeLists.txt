@@ -22,3 +22,8 @@ add_subdirectory(server)
 if(PSS_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# the install into a temporary prefix and the Debian package (cmake --install, cpack)
+add_test(NAME Package.InstallAndDeb
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Package.InstallAndDeb PROPERTIES TIMEOUT 600)

@@ -21,6 +21,14 @@ double LaserSpec::beam_angle(int i) const {
 
 std::filesystem::path models_dir() {
   if (const char* env = std::getenv("PSS_MODELS_DIR"); env != nullptr && *env != '\0') return env;
+  // an installed pss: PREFIX/bin/pss next to PREFIX/share/pss/models
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed = exe.parent_path().parent_path() / "share" / "pss" / "models";
+    if (std::filesystem::is_directory(installed, ec)) return installed;
+  }
+  // a build tree: the source folder's models
   return PSS_MODELS_DIR;
 }
 

@@ -13,6 +13,7 @@ void print_help() {
       << "usage: pss <command> [options]   (pss <command> --help for its options)\n\n"
          "PSS predicts where a remote robot is now from sparse sync messages, by simulating its\n"
          "planner, collision avoidance and sensors, and renders it in the shared 3D model.\n\n"
+         "pss --version prints the version.\n\n"
          "commands:\n";
   for (const auto& c : pss::cli::kCommands) {
     std::string name = c.name;
@@ -24,6 +25,10 @@ void print_help() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 2 && std::strcmp(argv[1], "--version") == 0) {
+    std::cout << "pss " PSS_VERSION "\n";
+    return 0;
+  }
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0 ||
       std::strcmp(argv[1], "help") == 0) {
     print_help();

@@ -119,6 +119,10 @@ void write_map(const World& world, const fs::path& dir) {
 fs::path plot_script() {
   if (const char* env = std::getenv("PSS_SAMPLES_DIR"); env != nullptr && *env != '\0')
     return fs::path(env) / "experiment" / "plot_experiment.py";
+  // an installed pss keeps the samples next to the models (PREFIX/share/pss)
+  const fs::path installed = models_dir().parent_path() / "samples";
+  if (fs::exists(installed / "experiment" / "plot_experiment.py"))
+    return installed / "experiment" / "plot_experiment.py";
   return fs::path(PSS_SAMPLES_DIR) / "experiment" / "plot_experiment.py";
 }
 

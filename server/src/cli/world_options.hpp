@@ -1,5 +1,7 @@
-// The options every command that loads a world shares: `--world` (a manifest, a mesh or a ROS
-// map) and `--robot-model` (a robot description file, for a robot that is not the B21).
+// The options every command that loads a world shares: `--world` (a manifest, a mesh, a ROS
+// map, or the name of a bundled world: `--world office` is models_dir()/office/world.json, so an
+// installed pss finds its own) and `--robot-model` (a robot description file, for a robot that
+// is not the B21).
 #pragma once
 
 #include <memory>

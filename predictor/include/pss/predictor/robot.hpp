@@ -63,6 +63,8 @@ RobotDescription load_robot(const std::filesystem::path& path);
 
 // The bundled B21 (models/b21/b21.json), used by bare meshes and ROS maps.
 std::filesystem::path default_robot_path();
+// The bundled models: $PSS_MODELS_DIR, else PREFIX/share/pss/models of an installed pss
+// (PREFIX/bin/pss), else the source tree's models/.
 std::filesystem::path models_dir();
 
 }  // namespace pss
