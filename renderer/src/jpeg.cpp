@@ -59,8 +59,8 @@ Image decode_jpeg(std::span<const std::uint8_t> bytes) {
     throw Error("decode_jpeg: not a JPEG (" + std::string(tjGetErrorStr2(tj)) + ")");
   check_image_size(width, height, "decode_jpeg");
   Image image(width, height);
-  if (tjDecompress2(tj, bytes.data(), bytes.size(), image.pixels.data(), width, 0, height,
-                    TJPF_RGB, 0) != 0)
+  if (tjDecompress2(tj, bytes.data(), bytes.size(), image.pixels.data(), width, 0, height, TJPF_RGB,
+                    0) != 0)
     throw Error(std::string("decode_jpeg: ") + tjGetErrorStr2(tj));
   return image;
 }

@@ -51,14 +51,21 @@ struct Overlays {
     o.goal = false;
     std::stringstream list(text);
     for (std::string name; std::getline(list, name, ',');) {
-      if (name == "goal") o.goal = true;
-      else if (name == "path") o.path = true;
-      else if (name == "target") o.target = true;
-      else if (name == "laser") o.laser = true;
-      else if (name == "sonar") o.sonar = true;
+      if (name == "goal")
+        o.goal = true;
+      else if (name == "path")
+        o.path = true;
+      else if (name == "target")
+        o.target = true;
+      else if (name == "laser")
+        o.laser = true;
+      else if (name == "sonar")
+        o.sonar = true;
       else if (!name.empty())
-        throw ServiceError(400, "overlays: expected a comma list of goal, path, target, laser, "
-                                "sonar, got '" + name.substr(0, 32) + "'");
+        throw ServiceError(400,
+                           "overlays: expected a comma list of goal, path, target, laser, "
+                           "sonar, got '" +
+                               name.substr(0, 32) + "'");
     }
     return o;
   }
@@ -124,8 +131,9 @@ FrameRoutes::Params FrameRoutes::parse(const httplib::Request& req, bool stream)
     throw ServiceError(400, "camera: no camera '" + q.camera.substr(0, 64) + "'");
   if (req.has_param("t")) {
     if (stream)
-      throw ServiceError(400, "t: a stream shows the server's now; t is for frame.png and "
-                              "frame.jpg");
+      throw ServiceError(400,
+                         "t: a stream shows the server's now; t is for frame.png and "
+                         "frame.jpg");
     q.t = parse_query_number(req.get_param_value("t"), "t");
   }
   if (req.has_param("overlays")) q.overlays = Overlays::parse(req.get_param_value("overlays"));
@@ -163,9 +171,8 @@ void FrameRoutes::frame(const std::string& robot, const httplib::Request& req,
     res.status = 304;
     return;
   }
-  auto frame = pool_->frame(key, [&] {
-    return frame_job(p, q, service_.world(), service_.planner(), format, true);
-  });
+  auto frame = pool_->frame(
+      key, [&] { return frame_job(p, q, service_.world(), service_.planner(), format, true); });
   if (frame.wait_for(std::chrono::duration<double>(options_.frame_timeout)) !=
       std::future_status::ready)
     throw ServiceError(503, "the frame took too long");
@@ -212,10 +219,10 @@ void FrameRoutes::mjpeg(const std::string& robot, const httplib::Request& req,
           sink.done();
           return true;
         }
-        const std::string head = std::string("--") + kBoundary +
-                                 "\r\nContent-Type: image/jpeg\r\nContent-Length: " +
-                                 std::to_string(f->bytes->size()) +
-                                 "\r\nX-Timestamp: " + fmt(f->t) + "\r\n\r\n";
+        const std::string head =
+            std::string("--") + kBoundary +
+            "\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(f->bytes->size()) +
+            "\r\nX-Timestamp: " + fmt(f->t) + "\r\n\r\n";
         return sink.write(head.data(), head.size()) &&
                sink.write(reinterpret_cast<const char*>(f->bytes->data()), f->bytes->size()) &&
                sink.write("\r\n", 2);
@@ -315,8 +322,8 @@ void FrameRoutes::stream(const httplib::Request& req, httplib::Response& res) {
   const std::string robot = topic_robot(req);
   const std::string type = req.has_param("type") ? req.get_param_value("type") : "mjpeg";
   if (type != "mjpeg")
-    throw ServiceError(400, "type: only mjpeg streams are served, got '" + type.substr(0, 32) +
-                                "'");
+    throw ServiceError(400,
+                       "type: only mjpeg streams are served, got '" + type.substr(0, 32) + "'");
   mjpeg(robot, req, res);
 }
 

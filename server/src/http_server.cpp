@@ -235,7 +235,8 @@ void HttpServer::install() {
   s.Get(R"(/api/v1/robots/([^/]+)/frame\.png)", guarded(frames(&FrameRoutes::png)));
   s.Get(R"(/api/v1/robots/([^/]+)/frame\.jpg)", guarded(frames(&FrameRoutes::jpeg)));
   s.Get(R"(/api/v1/robots/([^/]+)/stream\.mjpeg)", guarded(frames(&FrameRoutes::mjpeg)));
-  s.Get("/api/v1/plan.png", guarded([this](const auto& req, auto& res) { frames_->plan(req, res); }));
+  s.Get("/api/v1/plan.png",
+        guarded([this](const auto& req, auto& res) { frames_->plan(req, res); }));
   s.Get("/snapshot", guarded([this](const auto& req, auto& res) { frames_->snapshot(req, res); }));
   s.Get("/stream", guarded([this](const auto& req, auto& res) { frames_->stream(req, res); }));
 

@@ -119,7 +119,7 @@ std::size_t RenderPool::queue_depth() const {
 }
 
 std::shared_future<FramePtr> RenderPool::frame(const std::string& key,
-                                             const std::function<FrameJob()>& job) {
+                                               const std::function<FrameJob()>& job) {
   if (FramePtr hit = cache_.get(key)) {
     metrics_.count_frame_cache(true);
     std::promise<FramePtr> ready;
@@ -165,9 +165,8 @@ void RenderPool::work(std::promise<void> started) {
     try {
       const Image image =
           renderer->render(world_, p.job.scene, p.job.camera, p.job.width, p.job.height);
-      const std::vector<std::uint8_t> encoded = p.job.format == FrameFormat::jpeg
-                                                    ? encode_jpeg(image, p.job.quality)
-                                                    : encode_png(image);
+      const std::vector<std::uint8_t> encoded =
+          p.job.format == FrameFormat::jpeg ? encode_jpeg(image, p.job.quality) : encode_png(image);
       auto frame = std::make_shared<const FrameBytes>(encoded.begin(), encoded.end());
       metrics_.record_frame(
           std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());

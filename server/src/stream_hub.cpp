@@ -17,8 +17,8 @@ double seconds(Clock::time_point t) {
 }
 
 Clock::time_point at(double s) {
-  return Clock::time_point(std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(s)));
+  return Clock::time_point(
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)));
 }
 
 // the first tick of the grid k * period strictly after t
@@ -60,8 +60,8 @@ std::unique_ptr<StreamHub::Stream> StreamHub::open(const std::string& key, doubl
   if (active_ >= options_.max_streams) {
     ++counters_.refused;
     throw ServiceError(503, "too many streams: " + std::to_string(active_) +
-                                " are open (--max-streams " +
-                                std::to_string(options_.max_streams) + "); retry later");
+                                " are open (--max-streams " + std::to_string(options_.max_streams) +
+                                "); retry later");
   }
   auto& channel = channels_[key];
   if (!channel) {

@@ -157,12 +157,18 @@ BENCHMARK(BM_ReadbackOffice)
     ->MeasureProcessCPUTime()
     ->UseRealTime();
 
-// PNG encoding of a 640 x 480 office frame: zlib level (1..6) x filter (none, sub, up, paeth)
-void BM_PngEncode(benchmark::State& state) {
+// the 640 x 480 corridor frame of the office scene, drawn once, that the encoders encode
+const Image& corridor_frame() {
   static const Image frame = [] {
     const Scene scene = office_scene();
     return renderer(GlBackend::osmesa)->render(office(), scene, "corridor", 640, 480);
   }();
+  return frame;
+}
+
+// PNG encoding of a 640 x 480 office frame: zlib level (1..6) x filter (none, sub, up, paeth)
+void BM_PngEncode(benchmark::State& state) {
+  const Image& frame = corridor_frame();
   const PngOptions options{static_cast<int>(state.range(0)),
                            static_cast<PngFilter>(state.range(1))};
   std::size_t bytes = 0;
@@ -181,10 +187,7 @@ BENCHMARK(BM_PngEncode)
 
 // a 640 x 480 office frame as JPEG (the streams' format): quality 80 must take at most 2 ms
 void BM_JpegEncode(benchmark::State& state) {
-  static const Image frame = [] {
-    const Scene scene = office_scene();
-    return renderer(GlBackend::osmesa)->render(office(), scene, "corridor", 640, 480);
-  }();
+  const Image& frame = corridor_frame();
   const int quality = static_cast<int>(state.range(0));
   std::size_t bytes = 0;
   for (auto _ : state) {

@@ -38,9 +38,8 @@ class MjpegParser {
         std::size_t pos = head.find("\r\n");
         while (pos != std::string::npos) {
           const std::size_t next = head.find("\r\n", pos + 2);
-          const std::string line = head.substr(pos + 2, next == std::string::npos
-                                                             ? std::string::npos
-                                                             : next - pos - 2);
+          const std::string line =
+              head.substr(pos + 2, next == std::string::npos ? std::string::npos : next - pos - 2);
           const auto colon = line.find(':');
           if (colon == std::string::npos) return fail("a header line without a colon");
           std::string name = line.substr(0, colon);

@@ -51,18 +51,30 @@ Options parse(int argc, char** argv) {
   Options o;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--port") o.port = std::stoi(v);
-    else if (k == "--robots") o.robots = std::stoi(v);
-    else if (k == "--per-robot") o.per_robot = std::stoi(v);
-    else if (k == "--width") o.width = std::stoi(v);
-    else if (k == "--height") o.height = std::stoi(v);
-    else if (k == "--fps") o.fps = std::stod(v);
-    else if (k == "--seconds") o.seconds = std::stod(v);
-    else if (k == "--warmup") o.warmup = std::stod(v);
-    else if (k == "--sync-period") o.sync_period = std::stod(v);
-    else if (k == "--camera") o.camera = v;
-    else if (k == "--check-limit") o.check_limit = std::stoi(v);
-    else if (k == "--check-stall") o.check_stall = v == "1";
+    if (k == "--port")
+      o.port = std::stoi(v);
+    else if (k == "--robots")
+      o.robots = std::stoi(v);
+    else if (k == "--per-robot")
+      o.per_robot = std::stoi(v);
+    else if (k == "--width")
+      o.width = std::stoi(v);
+    else if (k == "--height")
+      o.height = std::stoi(v);
+    else if (k == "--fps")
+      o.fps = std::stod(v);
+    else if (k == "--seconds")
+      o.seconds = std::stod(v);
+    else if (k == "--warmup")
+      o.warmup = std::stod(v);
+    else if (k == "--sync-period")
+      o.sync_period = std::stod(v);
+    else if (k == "--camera")
+      o.camera = v;
+    else if (k == "--check-limit")
+      o.check_limit = std::stoi(v);
+    else if (k == "--check-stall")
+      o.check_stall = v == "1";
     else {
       std::cerr << "pss_stream_load: unknown option " << k << "\n";
       std::exit(2);
@@ -136,11 +148,10 @@ int main(int argc, char** argv) {
         pss::test::MjpegParser parser("pssframe");
         std::vector<double> mine;
         int on_time = 0;
-        const std::string path = "/api/v1/robots/load-" + std::to_string(i) +
-                                 "/stream.mjpeg?camera=" + o.camera +
-                                 "&width=" + std::to_string(o.width) +
-                                 "&height=" + std::to_string(o.height) +
-                                 "&fps=" + std::to_string(o.fps);
+        const std::string path =
+            "/api/v1/robots/load-" + std::to_string(i) + "/stream.mjpeg?camera=" + o.camera +
+            "&width=" + std::to_string(o.width) + "&height=" + std::to_string(o.height) +
+            "&fps=" + std::to_string(o.fps);
         auto r = c.Get(
             path.c_str(),
             [&](const httplib::Response& res) {
@@ -170,53 +181,63 @@ int main(int argc, char** argv) {
     }
   }
 
+  // a client that asks for a stream and never reads: dropped without holding the others up
+  while (opened < o.robots * o.per_robot && unix_now() < window_begin)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  int stalled = -1;
+  double stall_begin = 0.0, stall_before = -1.0, stall_peak = -1.0;
+  if (o.check_stall) {
+    httplib::Client c("127.0.0.1", o.port);
+    stall_before = metric(c, "pss_streams_active");
+    stalled = ::socket(AF_INET, SOCK_STREAM, 0);
+    const int small = 4096;
+    ::setsockopt(stalled, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<std::uint16_t>(o.port));
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::connect(stalled, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
+      const std::string request =
+          "GET /api/v1/robots/load-1/stream.mjpeg?width=" + std::to_string(o.width) +
+          "&height=" + std::to_string(o.height) + "&fps=" + std::to_string(o.fps) +
+          " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+      ::send(stalled, request.data(), request.size(), 0);
+      stall_begin = unix_now();
+      for (int i = 0; i < 50 && stall_peak <= stall_before; ++i) {
+        stall_peak = metric(c, "pss_streams_active");
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    }
+  }
+
   // one stream beyond the limit: a clean 503 with a JSON error
   nlohmann::ordered_json limit = nullptr;
   if (o.check_limit > 0) {
-    while (opened < o.robots * o.per_robot && unix_now() < window_begin)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     httplib::Client c("127.0.0.1", o.port);
     auto again = c.Get("/api/v1/robots/load-0/stream.mjpeg?width=64&height=48");
     const bool json = again && nlohmann::json::parse(again->body, nullptr, false).contains("error");
-    limit = {{"open", opened.load()},
+    limit = {{"open", metric(c, "pss_streams_active")},
              {"status", again ? again->status : -1},
              {"retry_after", again ? again->get_header_value("Retry-After") : ""},
              {"json_error", json},
              {"body", again ? again->body : ""}};
   }
 
-  // a client that asks for a stream and never reads: dropped without holding the others up
+  // the stalled client: how long until the server drops it
   nlohmann::ordered_json stall = nullptr;
   if (o.check_stall) {
     httplib::Client c("127.0.0.1", o.port);
-    const double before = metric(c, "pss_streams_active");
-    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    const int small = 4096;
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons(static_cast<std::uint16_t>(o.port));
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    double dropped_after = -1.0, peak = before;
-    if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
-      const std::string request = "GET /api/v1/robots/load-1/stream.mjpeg?width=" +
-                                  std::to_string(o.width) + "&height=" +
-                                  std::to_string(o.height) + "&fps=" + std::to_string(o.fps) +
-                                  " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
-      ::send(fd, request.data(), request.size(), 0);
-      const double begin = unix_now();
-      while (unix_now() - begin < 60.0) {
-        const double now_active = metric(c, "pss_streams_active");
-        peak = std::max(peak, now_active);
-        if (peak > before && now_active <= before) {
-          dropped_after = unix_now() - begin;
-          break;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    double dropped_after = -1.0;
+    while (stall_peak > stall_before && unix_now() - stall_begin < 60.0) {
+      if (metric(c, "pss_streams_active") <= stall_before) {
+        dropped_after = unix_now() - stall_begin;
+        break;
       }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    ::close(fd);
-    stall = {{"streams_before", before}, {"streams_with_stalled", peak},
+    ::close(stalled);
+    stall = {{"streams_before", stall_before},
+             {"streams_with_stalled", stall_peak},
              {"dropped_after_s", dropped_after}};
   }
 

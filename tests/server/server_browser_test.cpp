@@ -47,7 +47,8 @@ std::string sync_body(double stamp, double x, std::uint64_t seq) {
 double differing_fraction(const Image& a, const Image& b, int threshold) {
   std::size_t n = 0;
   for (std::size_t i = 0; i + 2 < a.pixels.size(); i += 3) {
-    const int d = std::abs(a.pixels[i] - b.pixels[i]) + std::abs(a.pixels[i + 1] - b.pixels[i + 1]) +
+    const int d = std::abs(a.pixels[i] - b.pixels[i]) +
+                  std::abs(a.pixels[i + 1] - b.pixels[i + 1]) +
                   std::abs(a.pixels[i + 2] - b.pixels[i + 2]);
     if (d > threshold) ++n;
   }
@@ -81,9 +82,9 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
   std::filesystem::create_directories(dir / "profile");
   const std::string base = "http://127.0.0.1:" + std::to_string(port);
   const std::string command = "node " PSS_BROWSER_DIR "/viewer_test.mjs " + chromium + " " +
-                              (dir / "profile").string() + " " + base + " " + dir.string() +
-                              " '" + sync_body(now + 1.0, 9.0, 2) + "' '" +
-                              sync_body(now + 1.0, 12.0, 1) + "'";
+                              (dir / "profile").string() + " " + base + " " + dir.string() + " '" +
+                              sync_body(now + 1.0, 9.0, 2) + "' '" + sync_body(now + 1.0, 12.0, 1) +
+                              "'";
   FILE* pipe = popen(command.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string output;

@@ -161,9 +161,8 @@ TEST_F(StreamServerTest, StreamSendsPacedJpegPartsOfTheMovingRobot) {
   start();
   httplib::Headers headers;
   const auto begin = Clock::now();
-  const auto parts =
-      read_stream("/api/v1/robots/r/stream.mjpeg?camera=follow&width=320&height=240&fps=10", 8,
-                  30.0, &headers);
+  const auto parts = read_stream(
+      "/api/v1/robots/r/stream.mjpeg?camera=follow&width=320&height=240&fps=10", 8, 30.0, &headers);
   const double elapsed = std::chrono::duration<double>(Clock::now() - begin).count();
   ASSERT_EQ(parts.size(), 8u);
   ASSERT_EQ(headers.count("Content-Type"), 1u);
@@ -214,9 +213,8 @@ TEST_F(StreamServerTest, BeyondMaxStreamsA503AndTheSlotComesBack) {
   std::atomic<bool> release{false};
   std::thread holder([&] {
     test::MjpegParser parser("pssframe");
-    client().Get(
-        "/api/v1/robots/r/stream.mjpeg?width=64&height=48&fps=5",
-        [&](const char*, std::size_t) { return !release.load(); });
+    client().Get("/api/v1/robots/r/stream.mjpeg?width=64&height=48&fps=5",
+                 [&](const char*, std::size_t) { return !release.load(); });
   });
   for (int i = 0; i < 200 && http_->streams().active() == 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -282,14 +280,14 @@ TEST_F(StreamServerTest, BadParametersAre400WithAJsonError) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"/api/v1/robots/r/frame.jpg?quality=0", "quality: expected an integer 1..100, got '0'"},
       {"/api/v1/robots/r/frame.jpg?quality=high", "quality: expected a finite number, got 'high'"},
-      {"/api/v1/robots/r/frame.jpg?overlays=goal,x", "overlays: expected a comma list of goal, "
-                                                     "path, target, laser, sonar, got 'x'"},
+      {"/api/v1/robots/r/frame.jpg?overlays=goal,x",
+       "overlays: expected a comma list of goal, "
+       "path, target, laser, sonar, got 'x'"},
       {"/api/v1/robots/r/frame.jpg?predictor=best",
        "predictor: expected pss, extrapolation or both, got 'best'"},
       {"/api/v1/robots/r/frame.jpg?camera=roof", "camera: no camera 'roof'"},
       {"/api/v1/robots/r/frame.jpg?width=5000", "width: expected an integer 1..1920, got '5000'"},
-      {"/api/v1/robots/r/stream.mjpeg?fps=0",
-       "fps: expected a rate above 0 and at most 30, got 0"},
+      {"/api/v1/robots/r/stream.mjpeg?fps=0", "fps: expected a rate above 0 and at most 30, got 0"},
       {"/api/v1/robots/r/stream.mjpeg?fps=60",
        "fps: expected a rate above 0 and at most 30, got 60"},
       {"/api/v1/robots/r/stream.mjpeg?t=5",
@@ -338,7 +336,8 @@ TEST_F(StreamServerTest, PlanShowsTheWorldWithoutRobotsAndSaysWhere) {
   // the robot drawn by the top camera lies where the bounds put its pose
   const Image empty = png_image(plan->body);
   auto top = client().Get(("/api/v1/robots/r/frame.png?camera=top&width=400&height=300&overlays="
-                           "&predictor=extrapolation&t=" + std::to_string(stamp_))
+                           "&predictor=extrapolation&t=" +
+                           std::to_string(stamp_))
                               .c_str());
   const Image with = png_image(top->body);
   double sx = 0, sy = 0, n = 0;

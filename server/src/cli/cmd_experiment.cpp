@@ -10,8 +10,8 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
-#include "cli/world_options.hpp"
 #include "cli/reference_options.hpp"
+#include "cli/world_options.hpp"
 #include "pss/predictor/experiment.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/world.hpp"

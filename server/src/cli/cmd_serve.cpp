@@ -87,10 +87,10 @@ int run_serve(int argc, char** argv) {
       static_cast<std::size_t>(args.integer_or("render-queue", 32, 16, 100000));
   render_options.cache_mib = args.number_or("frame-cache-mib", 32.0);
   HttpOptions http_options;
-  http_options.max_streams =
-      static_cast<std::size_t>(args.integer_or("max-streams", 32, 0, 10000));
+  http_options.max_streams = static_cast<std::size_t>(args.integer_or("max-streams", 32, 0, 10000));
   // every stream holds a connection thread: keep as many again for everything else
-  http_options.threads = std::max(http_options.threads, static_cast<int>(http_options.max_streams) + 32);
+  http_options.threads =
+      std::max(http_options.threads, static_cast<int>(http_options.max_streams) + 32);
   if (!(render_options.cache_mib >= 0.0 && render_options.cache_mib <= 65536.0))
     throw Error("--frame-cache-mib: expected 0..65536");
 

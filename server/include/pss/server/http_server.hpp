@@ -1,6 +1,7 @@
 // The HTTP API of DESIGN.md on cpp-httplib: sync intake, robots, state, syncs, frames and
-// streams (frame_routes.hpp), cameras, the embedded browser viewer, /healthz and /metrics. Every handler catches everything
-// at its boundary: a ServiceError answers its status, any other failure 500, always as
+// streams (frame_routes.hpp), cameras, the embedded browser viewer, /healthz and /metrics. Every
+// handler catches everything at its boundary: a ServiceError answers its status, any other failure
+// 500, always as
 // {"error": "..."}; cpp-httplib's own errors (404, 413, ...) get the same JSON body.
 //
 // Limits: bodies over 64 KiB answer 413, a sync without Content-Type application/json 415, a
@@ -27,8 +28,8 @@ struct HttpOptions {
   int threads = 64;                  // connection threads (keep-alive holds one each)
   std::size_t max_body = 64 * 1024;  // bytes
   int max_width = 1920, max_height = 1080;
-  double frame_quantum = 0.05;  // s: frame times are rounded to this after the sync
-  double frame_timeout = 30.0;  // s a request waits for its frame
+  double frame_quantum = 0.05;   // s: frame times are rounded to this after the sync
+  double frame_timeout = 30.0;   // s a request waits for its frame
   std::size_t max_streams = 32;  // MJPEG streams open at once; one more answers 503
 };
 

@@ -1,7 +1,7 @@
 // Service metrics in the Prometheus text exposition format: HTTP requests by route and status,
 // request latency histograms per route, sync messages accepted / dropped as stale / refused per
-// transport, bad UDP datagrams, the render queue depth, the frame render time and the streams. Thread-safe;
-// one Metrics object is shared by the HTTP server, the UDP intake and the render pool.
+// transport, bad UDP datagrams, the render queue depth, the frame render time and the streams.
+// Thread-safe; one Metrics object is shared by the HTTP server, the UDP intake and the render pool.
 #pragma once
 
 #include <array>

@@ -72,8 +72,8 @@ struct FrameJob {
   int width = 640;
   int height = 480;
   FrameFormat format = FrameFormat::png;
-  int quality = 80;    // JPEG quality 1..100
-  bool cache = true;   // false: a frame nobody asks for again (a stream's), shared only in flight
+  int quality = 80;   // JPEG quality 1..100
+  bool cache = true;  // false: a frame nobody asks for again (a stream's), shared only in flight
 };
 
 struct RenderPoolOptions {

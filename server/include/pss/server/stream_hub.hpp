@@ -101,9 +101,9 @@ class StreamHub::Stream {
   StreamHub& hub_;
   std::shared_ptr<Channel> channel_;
   std::string key_;
-  double period_;                  // seconds
-  Clock::time_point due_;          // when the next frame is due
-  std::uint64_t last_seq_ = 0;     // the last frame handed out
+  double period_;               // seconds
+  Clock::time_point due_;       // when the next frame is due
+  std::uint64_t last_seq_ = 0;  // the last frame handed out
 };
 
 }  // namespace pss
