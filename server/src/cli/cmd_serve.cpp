@@ -52,10 +52,13 @@ int run_serve(int argc, char** argv) {
     std::cout << usage(
         "serve",
         "--world W [--port 8080] [--bind 127.0.0.1] [--udp-port N] [--sync-token TOKEN] "
-        "[--data-dir D] [--clock-offset S] [--gl osmesa|egl] [--render-threads 2] [--demo]",
+        "[--data-dir D] [--clock-offset S] [--gl osmesa|egl] [--render-threads 2] "
+        "[--max-streams 32] [--demo]",
         "Runs the PSS service: robots push sync messages (POST /api/v1/robots/ID/sync, or UDP);\n"
-        "viewers get predicted states (/api/v1/robots/ID/state) and frames\n"
-        "(/api/v1/robots/ID/frame.png); the browser viewer is at /. Stops on SIGINT/SIGTERM.",
+        "viewers get predicted states (/api/v1/robots/ID/state), frames\n"
+        "(/api/v1/robots/ID/frame.png, frame.jpg) and MJPEG streams (stream.mjpeg, and /stream,\n"
+        "/snapshot as ROS web_video_server has them); the browser viewer is at /. Stops on\n"
+        "SIGINT/SIGTERM.",
         specs);
     return 0;
   }
