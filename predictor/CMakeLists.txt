@@ -1,8 +1,11 @@
 add_library(pss_predictor
+  src/carmen_log.cpp
   src/dynamic_window.cpp
+  src/evaluation.cpp
   src/experiment.cpp
   src/extrapolation.cpp
   src/json_util.cpp
+  src/log_import.cpp
   src/material.cpp
   src/mesh.cpp
   src/mission.cpp
@@ -24,4 +27,4 @@ target_include_directories(pss_predictor PUBLIC include PRIVATE src)
 target_compile_definitions(pss_predictor PRIVATE PSS_MODELS_DIR="${PSS_MODELS_DIR}")
 target_link_libraries(pss_predictor
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json pss_options
-  PRIVATE embree assimp::assimp PNG::PNG)
+  PRIVATE embree assimp::assimp PNG::PNG ZLIB::ZLIB)

@@ -7,7 +7,7 @@ packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config git
   # world model, ray casting, images
-  libeigen3-dev libassimp-dev libembree-dev libpng-dev
+  libeigen3-dev libassimp-dev libembree-dev libpng-dev zlib1g-dev
   # off-screen OpenGL: OSMesa and EGL (Mesa's llvmpipe on a CPU), GLSL validation at build time
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgles-dev libgl-dev libgbm-dev glslang-tools
   # service

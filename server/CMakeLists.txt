@@ -26,8 +26,11 @@ target_link_libraries(pss_server PUBLIC pss::predictor pss::renderer PkgConfig::
 # the command-line front end; the HTTP service (pss_server) joins it here
 add_library(pss_cli STATIC
   src/cli/args.cpp
+  src/cli/evaluation_output.cpp
+  src/cli/cmd_evaluate.cpp
   src/cli/cmd_experiment.cpp
   src/cli/cmd_frames.cpp
+  src/cli/cmd_import.cpp
   src/cli/cmd_plan.cpp
   src/cli/cmd_predict.cpp
   src/cli/cmd_render.cpp

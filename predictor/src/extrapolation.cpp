@@ -15,11 +15,11 @@ PredictedState Extrapolator::predict(double t) {
   const double since = t - sync_->stamp;
   RobotState s = sync_->state();
   s.pose.theta = wrap_angle(s.pose.theta);
-  if (since <= 0.0) return {t, s.pose, s.v, s.omega, since};
+  if (since <= 0.0) return {t, s.pose, s.v, s.omega, since, {}};
 
   // the paper's extrapolation: one closed-form arc of the constant motion vector
   if (!params_.use_acceleration)
-    return {t, arc_step(s.pose, s.v, s.omega, since), s.v, s.omega, since};
+    return {t, arc_step(s.pose, s.v, s.omega, since), s.v, s.omega, since, {}};
 
   // the 3.1 iterative scheme with the sync's accelerations, clamped to the limits
   const auto steps = static_cast<std::int64_t>(std::floor(since / params_.step));
@@ -27,7 +27,7 @@ PredictedState Extrapolator::predict(double t) {
     s = step_motion(s, sync_->acceleration, params_.step, params_.limits);
   const double rest = since - static_cast<double>(steps) * params_.step;
   if (rest > 0.0) s = step_motion(s, sync_->acceleration, rest, params_.limits);
-  return {t, s.pose, s.v, s.omega, since};
+  return {t, s.pose, s.v, s.omega, since, {}};
 }
 
 namespace {

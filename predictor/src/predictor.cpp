@@ -9,14 +9,16 @@
 namespace pss {
 
 nlohmann::ordered_json prediction_json(const PredictedState& s, std::string_view predictor) {
-  return {{"t", s.t},
-          {"x", s.pose.x},
-          {"y", s.pose.y},
-          {"theta", s.pose.theta},
-          {"v", s.v},
-          {"omega", s.omega},
-          {"since_sync", s.since_sync},
-          {"predictor", std::string(predictor)}};
+  nlohmann::ordered_json j = {{"t", s.t},
+                              {"x", s.pose.x},
+                              {"y", s.pose.y},
+                              {"theta", s.pose.theta},
+                              {"v", s.v},
+                              {"omega", s.omega},
+                              {"since_sync", s.since_sync},
+                              {"predictor", std::string(predictor)}};
+  if (s.spread) j["spread"] = *s.spread;
+  return j;
 }
 
 RolloutPredictor::RolloutPredictor(const DriveLimits& limits, double step_dt)
@@ -50,7 +52,7 @@ PredictedState RolloutPredictor::predict(double t) {
   const double since = t - sync_->stamp;
   if (since <= 0.0) {
     const RobotState s = sync_->state();
-    return {t, {s.pose.x, s.pose.y, wrap_angle(s.pose.theta)}, s.v, s.omega, since};
+    return {t, {s.pose.x, s.pose.y, wrap_angle(s.pose.theta)}, s.v, s.omega, since, {}};
   }
 
   // an earlier time than the rollout has reached: start over from the sync
@@ -68,7 +70,7 @@ PredictedState RolloutPredictor::predict(double t) {
     ensure_command();
     s = step_motion(state_, acc_, rest, limits_);
   }
-  return {t, s.pose, s.v, s.omega, since};
+  return {t, s.pose, s.v, s.omega, since, {}};
 }
 
 std::unique_ptr<Predictor> make_predictor(std::string_view kind, const World& world,

@@ -2,9 +2,11 @@
 
 #include <png.h>
 
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iomanip>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -201,6 +203,34 @@ RosMap load_ros_map(const std::filesystem::path& yaml_path) {
     }
   }
   return map;
+}
+
+void write_ros_map(const std::filesystem::path& yaml_path, const OccupancyGrid& grid,
+                   const std::vector<std::uint8_t>* known) {
+  assert(!known || known->size() == grid.size());
+  std::filesystem::path pgm_path = yaml_path;
+  pgm_path.replace_extension(".pgm");
+  // the image: its first row is the grid's top row
+  std::ofstream pgm(pgm_path, std::ios::binary);
+  pgm << "P5\n" << grid.width() << " " << grid.height() << "\n255\n";
+  std::string row(static_cast<std::size_t>(grid.width()), '\0');
+  for (int y = grid.height() - 1; y >= 0; --y) {
+    for (int x = 0; x < grid.width(); ++x) {
+      const Cell c{x, y};
+      const bool unknown = known && (*known)[grid.index(c)] == 0;
+      row[static_cast<std::size_t>(x)] = static_cast<char>(grid.occupied(c) ? 0
+                                                           : unknown        ? 205
+                                                                            : 254);
+    }
+    pgm.write(row.data(), static_cast<std::streamsize>(row.size()));
+  }
+  if (!pgm.flush()) throw Error(pgm_path.string() + ": cannot write");
+  // the yaml, with the numbers exact
+  std::ofstream yaml(yaml_path);
+  yaml << std::setprecision(17) << "image: " << pgm_path.filename().string()
+       << "\nresolution: " << grid.cell_size() << "\norigin: [" << grid.origin().x() << ", "
+       << grid.origin().y() << ", 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  if (!yaml.flush()) throw Error(yaml_path.string() + ": cannot write");
 }
 
 TriangleMesh extrude_ros_map(const RosMap& map, double wall_height) {

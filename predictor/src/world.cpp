@@ -166,8 +166,8 @@ std::unique_ptr<World> load_manifest(const std::filesystem::path& path,
   }
 
   // robot
-  RobotDescription robot = robot_for(
-      robot_model, j.contains("robot") ? dir / json_string(j, "robot", where) : "");
+  RobotDescription robot =
+      robot_for(robot_model, j.contains("robot") ? dir / json_string(j, "robot", where) : "");
 
   // grid projection
   GridSpec grid;

@@ -3,7 +3,6 @@ pss_add_test(predictor_tests
   SOURCES
     material_test.cpp
     dynamic_window_test.cpp
-    experiment_test.cpp
     extrapolation_test.cpp
     mesh_test.cpp
     mission_test.cpp

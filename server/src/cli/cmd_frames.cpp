@@ -15,6 +15,7 @@
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
 #include "cli/world_options.hpp"
+#include "pss/predictor/evaluation.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/predictor.hpp"
 #include "pss/predictor/scene.hpp"
@@ -43,58 +44,6 @@ const Row kRows[] = {
     {"extrapolation", "extrapolated", Eigen::Vector4f(0.98f, 0.55f, 0.10f, 0.45f)},
     {"pss", "PSS", Eigen::Vector4f(0.20f, 0.45f, 0.95f, 0.45f)},
 };
-
-struct TruthSample {
-  double t;
-  Pose2 pose;
-};
-
-// a required finite number of a truth line
-double truth_number(const nlohmann::json& line, const char* key, const std::string& where) {
-  const auto it = line.find(key);
-  if (it == line.end()) throw Error(where + ": no \"" + key + "\"");
-  if (!it->is_number()) throw Error(where + ": \"" + key + "\" is not a number");
-  const double v = it->get<double>();
-  if (!std::isfinite(v)) throw Error(where + ": \"" + key + "\" is not finite");
-  return v;
-}
-
-// Lines {"t","x","y","theta",..} in strictly increasing t; blank lines are skipped.
-std::vector<TruthSample> read_truth(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw Error(path.string() + ": cannot open the truth log");
-  std::vector<TruthSample> truth;
-  std::string text;
-  for (std::size_t number = 1; std::getline(in, text); ++number) {
-    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::string where = path.string() + ":" + std::to_string(number);
-    const auto line = nlohmann::json::parse(text, nullptr, false);
-    if (line.is_discarded()) throw Error(where + ": not valid JSON");
-    if (!line.is_object()) throw Error(where + ": not a JSON object");
-    TruthSample s{truth_number(line, "t", where),
-                  {truth_number(line, "x", where), truth_number(line, "y", where),
-                   truth_number(line, "theta", where)}};
-    if (!truth.empty() && !(s.t > truth.back().t))
-      throw Error(where + ": t " + std::to_string(s.t) + " is not after the line before");
-    truth.push_back(s);
-  }
-  if (truth.empty()) throw Error(path.string() + ": no truth samples");
-  return truth;
-}
-
-// The true pose at t inside the truth's span: linear between the samples around it, the heading
-// turned by the shortest angle.
-Pose2 true_pose(const std::vector<TruthSample>& truth, double t) {
-  const auto after = std::upper_bound(truth.begin(), truth.end(), t,
-                                      [](double v, const TruthSample& s) { return v < s.t; });
-  if (after == truth.begin()) return truth.front().pose;
-  if (after == truth.end()) return truth.back().pose;
-  const TruthSample& a = *(after - 1);
-  const TruthSample& b = *after;
-  const double f = (t - a.t) / (b.t - a.t);
-  return {a.pose.x + f * (b.pose.x - a.pose.x), a.pose.y + f * (b.pose.y - a.pose.y),
-          wrap_angle(a.pose.theta + f * wrap_angle(b.pose.theta - a.pose.theta))};
-}
 
 // T0, T0 + every, ... while not past T1 by more than rounding
 std::vector<double> frame_times(double from, double to, double every) {
@@ -205,7 +154,7 @@ int run_frames(int argc, char** argv) {
   const std::filesystem::path out = args.string("out");
   args.string("world");  // required: checked before the slow work
 
-  const std::vector<TruthSample> truth = read_truth(args.string("truth"));
+  const std::vector<TruthSample> truth = read_truth_log(args.string("truth"));
   const double first = truth.front().t, last = truth.back().t;
   const double from = args.number_or("from", first);
   const double to = args.number_or("to", last);
@@ -255,7 +204,7 @@ int run_frames(int argc, char** argv) {
       for (Predictor* p : predictors) p->sync(syncs[next]);
       ++next;
     }
-    std::optional<Pose2> poses[3] = {true_pose(truth, t), std::nullopt, std::nullopt};
+    std::optional<Pose2> poses[3] = {truth_at(truth, t).pose, std::nullopt, std::nullopt};
     for (std::size_t p = 0; p < 2; ++p)
       if (predictors[p]->synced()) poses[p + 1] = predictors[p]->predict(t).pose;
 

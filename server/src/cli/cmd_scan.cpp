@@ -3,8 +3,8 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
-#include "cli/world_options.hpp"
 #include "cli/json_out.hpp"
+#include "cli/world_options.hpp"
 #include "pss/predictor/sensors.hpp"
 #include "pss/predictor/world.hpp"
 

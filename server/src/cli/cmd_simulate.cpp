@@ -6,8 +6,9 @@
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
-#include "cli/world_options.hpp"
+#include "cli/evaluation_output.hpp"
 #include "cli/reference_options.hpp"
+#include "cli/world_options.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/reference_robot.hpp"
 #include "pss/predictor/world.hpp"
@@ -49,7 +50,7 @@ int run_simulate(int argc, char** argv) {
   for (int g : run.unreachable_goals)
     std::cerr << "pss simulate: warning: goal " << g + 1
               << " is unreachable in the model; skipped\n";
-  write_run(run, out);
+  write_truth_and_syncs(out, run.truth, run.syncs);
   std::cout << run_summary(run).dump() << "\n";
   return 0;
 }

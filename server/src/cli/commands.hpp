@@ -20,6 +20,8 @@ int run_frames(int argc, char** argv);
 int run_simulate(int argc, char** argv);
 int run_experiment(int argc, char** argv);
 int run_serve(int argc, char** argv);
+int run_import(int argc, char** argv);
+int run_evaluate(int argc, char** argv);
 
 // every subcommand, in the order `pss --help` lists them
 inline constexpr Command kCommands[] = {
@@ -33,6 +35,10 @@ inline constexpr Command kCommands[] = {
      run_simulate},
     {"experiment", "reproduce the paper's section 4: PSS versus extrapolation (results, plots)",
      run_experiment},
+    {"import", "a real robot's log (CARMEN) into a map, a dense truth and sync streams",
+     run_import},
+    {"evaluate", "score the predictors on runs of any robot: displacement by gap (results, plots)",
+     run_evaluate},
     {"serve", "the HTTP service: sync intake, predicted states and frames for viewers", run_serve},
 };
 

@@ -30,15 +30,6 @@ ReferenceParams reference_params(const Args& args) {
   return p;
 }
 
-void write_run(const ReferenceRun& run, const std::filesystem::path& dir) {
-  std::ofstream truth(dir / "truth.jsonl");
-  std::ofstream syncs(dir / "syncs.jsonl");
-  if (!truth || !syncs) throw Error(dir.string() + ": cannot write truth.jsonl / syncs.jsonl");
-  for (const auto& s : run.truth) truth << truth_line(s) << "\n";
-  for (const auto& m : run.syncs) syncs << to_json(m).dump() << "\n";
-  if (!truth.flush() || !syncs.flush()) throw Error(dir.string() + ": write failed");
-}
-
 nlohmann::ordered_json run_summary(const ReferenceRun& run) {
   return {{"length_m", run.length},
           {"duration_s", run.duration},

@@ -24,15 +24,17 @@ class World;
 class ValueIterationPlanner;
 
 struct PredictedState {
-  double t = 0.0;           // the query time, as given
-  Pose2 pose;               // theta wrapped into [-pi, pi)
-  double v = 0.0;           // m/s
-  double omega = 0.0;       // rad/s
-  double since_sync = 0.0;  // t - stamp of the sync the prediction starts from, seconds
+  double t = 0.0;                // the query time, as given
+  Pose2 pose;                    // theta wrapped into [-pi, pi)
+  double v = 0.0;                // m/s
+  double omega = 0.0;            // rad/s
+  double since_sync = 0.0;       // t - stamp of the sync the prediction starts from, seconds
+  std::optional<double> spread;  // 1-sigma radius (m) of where the robot may be, when asked
 };
 
 // A prediction as one `pss predict` line: {"t","x","y","theta","v","omega","since_sync",
-// "predictor"} in that order (DESIGN.md); the service adds fields to it.
+// "predictor"} in that order (DESIGN.md), then "spread" when the state has one; the service
+// adds fields to it.
 nlohmann::ordered_json prediction_json(const PredictedState& s, std::string_view predictor);
 
 class Predictor {
@@ -53,6 +55,10 @@ class Predictor {
   // only the newest one costs a plan.
   virtual void learn(const SyncMessage&) {}
   virtual std::size_t learning_window() const { return 1; }
+
+  // Whether predict() also estimates the spread of where the robot may be (predictors without
+  // a model of their uncertainty ignore it). Off by default: it costs extra rollouts.
+  virtual void enable_spread(bool) {}
 
   // The predicted state at robot time t. Requires a sync first. A t before the sync's stamp
   // answers the sync's own state (nothing is predicted backwards), with since_sync < 0.

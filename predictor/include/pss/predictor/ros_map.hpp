@@ -2,8 +2,10 @@
 // cells extruded into walls, merged into as few boxes as greedy rectangle merging gives.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "pss/predictor/mesh.hpp"
 #include "pss/predictor/occupancy_grid.hpp"
@@ -22,6 +24,12 @@ struct RosMap {
 
 // Reads the yaml and its image. Throws pss::Error naming the file and the problem.
 RosMap load_ros_map(const std::filesystem::path& yaml_path);
+
+// Writes `grid` as a ROS map: the yaml at `yaml_path` and a PGM of the same stem beside it,
+// occupied cells 0, free 254 and, where `known` (one flag a cell, when given) is 0, unknown 205
+// (map_saver's values). Throws pss::Error when the files cannot be written.
+void write_ros_map(const std::filesystem::path& yaml_path, const OccupancyGrid& grid,
+                   const std::vector<std::uint8_t>* known = nullptr);
 
 // Occupied cells merged into boxes from z = 0 to `wall_height`, all with material 0.
 TriangleMesh extrude_ros_map(const RosMap& map, double wall_height = 2.0);

@@ -1,0 +1,357 @@
+#include "pss/predictor/evaluation.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "pss/predictor/rng.hpp"
+
+namespace pss {
+
+namespace {
+
+constexpr int kGapBins = 20;
+constexpr double kGapBin = 1.0;
+constexpr int kDistanceBins = 16;
+constexpr double kDistanceBin = 0.5;
+constexpr double kPooledFrom = 6.0;  // s: the pooled comparison covers gaps from here to 20 s
+constexpr int kBootstrap = 2000;     // resamples of the pooled ratio's interval
+
+// The samples of one bin grouped by gap: the sum and count per gap, in the order gaps come
+// (the samples of one gap are contiguous within a bin: time and distance only grow in a gap).
+struct ClusterSums {
+  std::vector<double> sum;
+  std::vector<std::size_t> count;
+  std::vector<std::size_t> within;  // samples within 2 spreads
+  std::size_t last = static_cast<std::size_t>(-1);
+
+  void add(std::size_t cluster, double x) {
+    if (cluster != last || sum.empty()) {
+      sum.push_back(0.0);
+      count.push_back(0);
+      within.push_back(0);
+      last = cluster;
+    }
+    sum.back() += x;
+    ++count.back();
+  }
+
+  // the sample mean with its cluster-robust 95% half-width
+  Bin bin(double from, double to) const {
+    Bin b;
+    b.from = from;
+    b.to = to;
+    b.n = sum.size();
+    for (std::size_t c : count) b.samples += c;
+    if (b.samples == 0) return b;
+    double total = 0.0;
+    for (double s : sum) total += s;
+    b.mean = total / static_cast<double>(b.samples);
+    if (b.n > 1) {
+      double r2 = 0.0;
+      for (std::size_t g = 0; g < sum.size(); ++g) {
+        const double r = sum[g] - b.mean * static_cast<double>(count[g]);
+        r2 += r * r;
+      }
+      const double g = static_cast<double>(b.n);
+      const double var = g / (g - 1.0) * r2 / (static_cast<double>(b.samples) * b.samples);
+      b.ci95 = 1.96 * std::sqrt(var);
+    }
+    return b;
+  }
+};
+
+int gap_bin(double gap) {
+  const int g = static_cast<int>(std::floor(gap / kGapBin));
+  return g >= 0 && g < kGapBins ? g : -1;
+}
+int distance_bin(double d) {
+  const int k = static_cast<int>(std::floor(d / kDistanceBin));
+  return k >= 0 && k < kDistanceBins ? k : -1;
+}
+
+// the metres driven up to each truth sample
+std::vector<double> odometer(const std::vector<TruthSample>& truth) {
+  std::vector<double> out(truth.size(), 0.0);
+  for (std::size_t i = 1; i < truth.size(); ++i)
+    out[i] = out[i - 1] + std::hypot(truth[i].pose.x - truth[i - 1].pose.x,
+                                     truth[i].pose.y - truth[i - 1].pose.y);
+  return out;
+}
+
+// linear interpolation of a per-sample quantity at t
+double interpolate(const std::vector<TruthSample>& truth, const std::vector<double>& value,
+                   double t) {
+  if (t <= truth.front().t) return value.front();
+  if (t >= truth.back().t) return value.back();
+  const auto hi = std::upper_bound(truth.begin(), truth.end(), t,
+                                   [](double v, const TruthSample& s) { return v < s.t; });
+  const std::size_t j = static_cast<std::size_t>(hi - truth.begin());
+  const double span = truth[j].t - truth[j - 1].t;
+  const double f = span > 0.0 ? (t - truth[j - 1].t) / span : 1.0;
+  return value[j - 1] + f * (value[j] - value[j - 1]);
+}
+
+RunScore predict_run(const World& world, const ValueIterationPlanner& planner,
+                     const EvaluationRun& run, const EvaluationParams& params) {
+  RunScore score;
+  score.predictions.resize(params.predictors.size());
+  score.error.resize(params.predictors.size());
+  if (run.truth.empty() || run.syncs.empty()) return score;
+  std::vector<std::unique_ptr<Predictor>> predictors;
+  for (const auto& name : params.predictors) {
+    predictors.push_back(make_predictor(name, world, planner));
+    predictors.back()->enable_spread(params.spread);
+  }
+  const std::vector<double> driven = odometer(run.truth);
+
+  // queries at the rate from the truth's start, from the first packet on
+  const double t0 = run.truth.front().t, t1 = run.truth.back().t;
+  const auto queries = static_cast<std::size_t>(std::floor((t1 - t0) * params.rate + 1e-6)) + 1;
+  std::size_t next = 0;  // the next packet to arrive
+  std::optional<double> newest;
+  std::size_t gap_id = 0;
+  double driven_at_sync = 0.0;
+  for (std::size_t q = 0; q < queries; ++q) {
+    const double t = t0 + static_cast<double>(q) / params.rate;
+    // the packets that have arrived by t; only a newer one resynchronises (state-less sync)
+    while (next < run.syncs.size() && run.syncs[next].stamp <= t) {
+      const SyncMessage& m = run.syncs[next++];
+      if (newest && m.stamp <= *newest) continue;
+      for (auto& p : predictors) p->sync(m);
+      newest = m.stamp;
+      gap_id = next - 1;
+      driven_at_sync = interpolate(run.truth, driven, m.stamp);
+    }
+    if (!newest) continue;
+    const TruthSample truth = truth_at(run.truth, t);
+    score.t.push_back(t);
+    score.gap.push_back(t - *newest);
+    score.travelled.push_back(interpolate(run.truth, driven, t) - driven_at_sync);
+    score.gap_id.push_back(gap_id);
+    for (std::size_t p = 0; p < predictors.size(); ++p) {
+      const PredictedState s = predictors[p]->predict(t);
+      score.predictions[p].push_back(s);
+      score.error[p].push_back(std::hypot(s.pose.x - truth.pose.x, s.pose.y - truth.pose.y));
+    }
+  }
+  return score;
+}
+
+}  // namespace
+
+namespace {
+
+// a finite number of a truth line: required, or 0 when optional and absent
+double truth_number(const nlohmann::json& line, const char* key, const std::string& where,
+                    bool required = true) {
+  const auto it = line.find(key);
+  if (it == line.end()) {
+    if (!required) return 0.0;
+    throw Error(where + ": no \"" + key + "\"");
+  }
+  if (!it->is_number()) throw Error(where + ": \"" + key + "\" is not a number");
+  const double v = it->get<double>();
+  if (!std::isfinite(v)) throw Error(where + ": \"" + key + "\" is not finite");
+  return v;
+}
+
+}  // namespace
+
+std::vector<TruthSample> read_truth_log(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path.string() + ": cannot open the truth log");
+  std::vector<TruthSample> truth;
+  std::string text;
+  for (std::size_t number = 1; std::getline(in, text); ++number) {
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = path.string() + ":" + std::to_string(number);
+    const auto line = nlohmann::json::parse(text, nullptr, false);
+    if (line.is_discarded()) throw Error(where + ": not valid JSON");
+    if (!line.is_object()) throw Error(where + ": not a JSON object");
+    TruthSample s{truth_number(line, "t", where),
+                  {truth_number(line, "x", where), truth_number(line, "y", where),
+                   truth_number(line, "theta", where)},
+                  truth_number(line, "v", where, false),
+                  truth_number(line, "omega", where, false)};
+    if (!truth.empty() && !(s.t > truth.back().t))
+      throw Error(where + ": t " + std::to_string(s.t) + " is not after the line before");
+    truth.push_back(s);
+  }
+  if (truth.empty()) throw Error(path.string() + ": no truth samples");
+  return truth;
+}
+
+TruthSample truth_at(const std::vector<TruthSample>& truth, double t) {
+  if (t <= truth.front().t) return truth.front();
+  if (t >= truth.back().t) return truth.back();
+  const auto hi = std::upper_bound(truth.begin(), truth.end(), t,
+                                   [](double v, const TruthSample& s) { return v < s.t; });
+  const TruthSample& b = *hi;
+  const TruthSample& a = *(hi - 1);
+  const double span = b.t - a.t;
+  const double f = span > 0.0 ? (t - a.t) / span : 1.0;
+  return {t,
+          {a.pose.x + f * (b.pose.x - a.pose.x), a.pose.y + f * (b.pose.y - a.pose.y),
+           wrap_angle(a.pose.theta + f * wrap_angle(b.pose.theta - a.pose.theta))},
+          a.v + f * (b.v - a.v),
+          a.omega + f * (b.omega - a.omega)};
+}
+
+EvaluationResult score_runs(std::vector<RunScore> runs, const std::vector<std::string>& names,
+                            std::uint64_t seed) {
+  EvaluationResult result;
+  // per predictor: bins by gap and distance, grouped by gap
+  for (std::size_t p = 0; p < names.size(); ++p) {
+    std::vector<ClusterSums> by_gap(kGapBins), by_distance(kDistanceBins);
+    PredictorResult r;
+    r.name = names[p];
+    double total = 0.0, pooled = 0.0;
+    std::size_t pooled_n = 0, cluster_base = 0;
+    for (const auto& run : runs) {
+      if (p >= run.error.size()) continue;
+      std::size_t last_gap = static_cast<std::size_t>(-1);
+      for (std::size_t i = 0; i < run.error[p].size(); ++i) {
+        const double e = run.error[p][i];
+        const std::size_t cluster = cluster_base + run.gap_id[i];
+        if (run.gap_id[i] != last_gap) ++r.gaps;
+        last_gap = run.gap_id[i];
+        total += e;
+        ++r.samples;
+        if (const int g = gap_bin(run.gap[i]); g >= 0) {
+          by_gap[g].add(cluster, e);
+          const auto& spread = run.predictions[p][i].spread;
+          if (spread && e <= 2.0 * *spread) ++by_gap[g].within.back();
+          if (run.gap[i] >= kPooledFrom) {
+            pooled += e;
+            ++pooled_n;
+          }
+        }
+        if (const int d = distance_bin(run.travelled[i]); d >= 0) by_distance[d].add(cluster, e);
+      }
+      cluster_base += run.gap_id.empty() ? 0 : run.gap_id.back() + 1;
+    }
+    r.mean = r.samples > 0 ? total / static_cast<double>(r.samples) : 0.0;
+    r.from_6s = pooled_n > 0 ? pooled / static_cast<double>(pooled_n) : 0.0;
+    const bool has_spread = std::any_of(runs.begin(), runs.end(), [&](const RunScore& run) {
+      return p < run.predictions.size() && !run.predictions[p].empty() &&
+             run.predictions[p].front().spread.has_value();
+    });
+    for (int k = 0; k < kGapBins; ++k) {
+      Bin b = by_gap[k].bin(k * kGapBin, (k + 1) * kGapBin);
+      if (has_spread && b.samples > 0) {
+        std::size_t within = 0;
+        for (std::size_t w : by_gap[k].within) within += w;
+        b.within_2_spread = static_cast<double>(within) / static_cast<double>(b.samples);
+      }
+      r.by_gap.push_back(b);
+    }
+    for (int k = 0; k < kDistanceBins; ++k)
+      r.by_distance.push_back(by_distance[k].bin(k * kDistanceBin, (k + 1) * kDistanceBin));
+    result.predictors.push_back(std::move(r));
+  }
+
+  // PSS against each other predictor, paired on the same samples
+  const auto pss = std::find(names.begin(), names.end(), "pss");
+  if (pss != names.end()) {
+    const std::size_t a = static_cast<std::size_t>(pss - names.begin());
+    for (std::size_t o = 0; o < names.size(); ++o) {
+      if (o == a) continue;
+      Comparison c;
+      c.other = names[o];
+      std::vector<ClusterSums> diff(kGapBins);
+      std::vector<std::pair<double, double>> pooled;  // per gap: PSS and other, from 6 s
+      std::size_t cluster_base = 0;
+      for (const auto& run : runs) {
+        if (std::max(a, o) >= run.error.size()) continue;
+        std::size_t last_gap = static_cast<std::size_t>(-1);
+        for (std::size_t i = 0; i < run.error[a].size(); ++i) {
+          const int g = gap_bin(run.gap[i]);
+          if (g < 0) continue;
+          diff[g].add(cluster_base + run.gap_id[i], run.error[a][i] - run.error[o][i]);
+          if (run.gap[i] < kPooledFrom) continue;
+          if (run.gap_id[i] != last_gap) pooled.emplace_back(0.0, 0.0);
+          last_gap = run.gap_id[i];
+          pooled.back().first += run.error[a][i];
+          pooled.back().second += run.error[o][i];
+        }
+        cluster_base += run.gap_id.empty() ? 0 : run.gap_id.back() + 1;
+      }
+      for (int k = 0; k < kGapBins; ++k)
+        c.by_gap.push_back(diff[k].bin(k * kGapBin, (k + 1) * kGapBin));
+      // the pooled ratio and its bootstrap interval over gaps
+      double sa = 0.0, so = 0.0;
+      for (const auto& [x, y] : pooled) {
+        sa += x;
+        so += y;
+      }
+      c.ratio_6s = so > 0.0 ? sa / so : 0.0;
+      if (pooled.size() > 1) {
+        Rng rng(seed);
+        std::vector<double> ratios;
+        for (int b = 0; b < kBootstrap; ++b) {
+          double x = 0.0, y = 0.0;
+          for (std::size_t i = 0; i < pooled.size(); ++i) {
+            const auto& pick = pooled[static_cast<std::size_t>(rng.uniform() * pooled.size())];
+            x += pick.first;
+            y += pick.second;
+          }
+          if (y > 0.0) ratios.push_back(x / y);
+        }
+        std::sort(ratios.begin(), ratios.end());
+        if (!ratios.empty()) {
+          c.ratio_6s_lo = ratios[static_cast<std::size_t>(0.025 * (ratios.size() - 1))];
+          c.ratio_6s_hi = ratios[static_cast<std::size_t>(0.975 * (ratios.size() - 1))];
+        }
+      }
+      result.comparisons.push_back(std::move(c));
+    }
+  }
+  result.runs = std::move(runs);
+  return result;
+}
+
+EvaluationResult evaluate_runs(const World& world, const ValueIterationPlanner& planner,
+                               const std::vector<EvaluationRun>& runs,
+                               const EvaluationParams& params,
+                               const std::function<void(int, int)>& progress) {
+  if (!(params.rate > 0.0 && params.rate <= 1000.0))
+    throw Error("the query rate must lie in (0, 1000] Hz");
+  if (params.predictors.empty()) throw Error("no predictors to evaluate");
+  for (const auto& name : params.predictors) make_predictor(name, world, planner);  // known?
+
+  std::vector<RunScore> scores(runs.size());
+  const int total = static_cast<int>(runs.size());
+  const int threads = std::clamp(
+      params.threads > 0 ? params.threads : static_cast<int>(std::thread::hardware_concurrency()),
+      1, std::max(1, total));
+  std::atomic<int> next{0};
+  std::mutex mutex;
+  int done = 0;
+  std::exception_ptr failure;
+  auto worker = [&]() {
+    for (int k; (k = next++) < total;) {
+      try {
+        RunScore s = predict_run(world, planner, runs[k], params);
+        std::lock_guard lock(mutex);
+        scores[k] = std::move(s);
+        if (progress) progress(++done, total);
+      } catch (...) {
+        std::lock_guard lock(mutex);
+        if (!failure) failure = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  return score_runs(std::move(scores), params.predictors, params.seed);
+}
+
+}  // namespace pss
