@@ -155,6 +155,13 @@ double DynamicWindow::obstacle_distance(double v, double omega) const {
   return std::min(horizon, best_angle * radius);
 }
 
+bool DynamicWindow::admissible(double v, double omega, double brake) const {
+  if (v <= 0.0) return true;  // turning in place sweeps nothing beyond the footprint
+  const double free = obstacle_distance(v, omega);
+  const double period = params_.period;
+  return free >= v * period && v * period + v * v / (2.0 * std::max(brake, 1e-6)) <= free;
+}
+
 void DynamicWindow::sample(double lo, double hi, int n, std::vector<double>& out) {
   out.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) out[i] = lo + (hi - lo) * i / (n - 1);

@@ -602,7 +602,9 @@ ValueIterationPlanner::Plan ValueIterationPlanner::plan(const ValueFunction& vf,
 }
 
 std::optional<Eigen::Vector2d> ValueIterationPlanner::target(const ValueFunction& vf,
-                                                             const Eigen::Vector2d& from) const {
+                                                             const Eigen::Vector2d& from,
+                                                             std::optional<double> lookahead) const {
+  const double reach = lookahead.value_or(params_.lookahead);
   const detail::PlannerMap& m = *map_;
   const auto start = m.start_cell(from);
   if (!start || vf.raw(m.padded(*start)) == kUnreached) return std::nullopt;
@@ -610,11 +612,11 @@ std::optional<Eigen::Vector2d> ValueIterationPlanner::target(const ValueFunction
   if (*start != m.inflated.cell_of(from)) return m.inflated.center_of(*start);
 
   // the descent path within the look-ahead (up to where it first leaves it)
-  const std::vector<Cell> cells = descent_within(vf, from, params_.lookahead);
+  const std::vector<Cell> cells = descent_within(vf, from, reach);
   std::vector<Eigen::Vector2d> ahead;
   for (const Cell& c : cells) {
     const Eigen::Vector2d p = m.inflated.center_of(c);
-    if ((p - from).norm() > params_.lookahead) break;
+    if ((p - from).norm() > reach) break;
     ahead.push_back(p);
   }
   // the farthest of them in sight (the own cell's centre always is)

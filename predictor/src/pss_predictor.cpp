@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <bit>
+#include <numbers>
 #include <cassert>
 #include <cmath>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "pss/predictor/planner.hpp"
@@ -71,17 +74,44 @@ double SpeedProfile::turn_rate(const DriveLimits& limits, const PssParams& p) co
   return std::clamp(rate, p.min_turn_fraction * limits.omega_max, limits.omega_max);
 }
 
+namespace {
+PssParams dev_params(PssParams p) {
+  const char* env = std::getenv("PSS_DEV");
+  if (!env) return p;
+  std::string s(env);
+  std::size_t i = 0;
+  while (i < s.size()) {
+    std::size_t j = s.find(',', i);
+    if (j == std::string::npos) j = s.size();
+    const std::string kv = s.substr(i, j - i);
+    const auto eq = kv.find('=');
+    const std::string k = kv.substr(0, eq);
+    const double v = std::stod(kv.substr(eq + 1));
+    if (k == "steer_time") p.steer_time = v;
+    else if (k == "speed_time") p.speed_time = v;
+    else if (k == "follow_lookahead") p.follow_lookahead = v;
+    else if (k == "follow") p.follow = v != 0;
+    else if (k == "slow_in_turns") p.slow_in_turns = v != 0;
+    else if (k == "speed_percentile") p.speed_percentile = v;
+    else if (k == "turn_percentile") p.turn_percentile = v;
+    else std::abort();
+    i = j + 1;
+  }
+  return p;
+}
+}  // namespace
+
 PssPredictor::PssPredictor(const World& world, const ValueIterationPlanner& planner,
-                           PssParams params)
-    : RolloutPredictor(world.robot().limits, params.step),
+                           PssParams params_in)
+    : RolloutPredictor(world.robot().limits, params_in.step),
       world_(world),
       planner_(planner),
-      params_(params),
-      steps_per_decision_(std::max<std::int64_t>(1, std::llround(params.dwa.period / params.step))),
+      params_(dev_params(params_in)),
+      steps_per_decision_(std::max<std::int64_t>(1, std::llround(params_.dwa.period / params_.step))),
       sensors_(world),
-      window_(world.robot(), params.dwa),
-      profile_(params.history) {
-  assert(std::abs(steps_per_decision_ * params.step - params.dwa.period) < 1e-9 &&
+      window_(world.robot(), params_.dwa),
+      profile_(params_.history) {
+  assert(std::abs(steps_per_decision_ * params_.step - params_.dwa.period) < 1e-9 &&
          "the odometry step must divide the decision period");
 }
 
@@ -111,6 +141,9 @@ void PssPredictor::begin(const SyncMessage& m) {
   acc_ = {};
   dwa_limits_ = {profile_.cruise_speed(lim, params_), profile_.turn_rate(lim, params_), lim.acc_v,
                  lim.acc_omega};
+  cruise_ = dwa_limits_.v_max;
+  sync_speed_ = std::clamp(m.v, 0.0, lim.v_max);
+  sync_turn_ = std::clamp(m.omega, -lim.omega_max, lim.omega_max);
   if (params_.keep_sync_speed) {
     if (std::abs(m.v) >= params_.driving_speed)
       dwa_limits_.v_max = std::min(std::max(dwa_limits_.v_max, std::abs(m.v)), lim.v_max);
@@ -136,9 +169,43 @@ void PssPredictor::begin(const SyncMessage& m) {
   target_ = next_target({m.pose.x, m.pose.y});
 }
 
+std::pair<double, double> PssPredictor::desired(const RobotState& s, std::int64_t k) {
+  const double t = static_cast<double>(k) * params_.step;
+  const DriveLimits& lim = limits();
+  const Eigen::Vector2d p(s.pose.x, s.pose.y);
+  // speed: the sync's, relaxing to the cruise speed; no goal: the sync's
+  double v = cruise_ + (sync_speed_ - cruise_) * std::exp(-t / params_.speed_time);
+  if (heading_) v = sync_speed_;
+  // the goal in sight: no faster than stopping at it allows
+  if (goal_ && !goals_are_waypoints() && target_ && (*target_ - *goal_).norm() < 0.1)
+    v = std::min(v, std::sqrt(2.0 * lim.acc_v * std::max(0.0, (p - *goal_).norm() - 0.5 * params_.goal_tolerance)));
+  // steering for the path: the arc through the pursued point, the sync's turn rate fading
+  double omega_path = 0.0;
+  double slow = 1.0;
+  if (target_) {
+    const Eigen::Vector2d rf = to_robot_frame(s.pose, *target_);
+    const double d = rf.norm();
+    const double alpha = std::atan2(rf.y(), rf.x());
+    if (d > 1e-6) {
+      const double kappa = 2.0 * std::sin(alpha) / d;
+      omega_path = std::abs(alpha) > 0.5 * std::numbers::pi
+                       ? std::copysign(dwa_limits_.omega_max, alpha)
+                       : std::clamp(std::max(v, 0.05) * kappa, -dwa_limits_.omega_max, dwa_limits_.omega_max);
+      if (params_.slow_in_turns) slow = std::max(0.0, std::cos(alpha));
+    }
+  }
+  const double w = std::exp(-t / params_.steer_time);
+  const double omega = w * sync_turn_ + (1.0 - w) * omega_path;
+  v *= w + (1.0 - w) * slow;
+  return {std::min(v, lim.v_max), omega};
+}
+
 std::optional<Eigen::Vector2d> PssPredictor::next_target(const Eigen::Vector2d& p) const {
   if (value_function_) {
-    if (auto t = planner_.target(*value_function_, p)) return t;
+    if (auto t = planner_.target(*value_function_, p,
+                                 params_.follow ? std::optional<double>(params_.follow_lookahead)
+                                                : std::nullopt))
+      return t;
     return goal_;  // no path from here: head for the goal, the window keeps it clear
   }
   if (heading_) return p + kFarAway * *heading_;
@@ -174,6 +241,22 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   sensors_.scan(s.pose, params_.sensor_noise ? &rng_ : nullptr, readings_);
   window_.set_obstacles(readings_);
   target_ = next_target(p);
+  if (params_.follow) {
+    // the robot's own motion fading into following the plan, when it is safe
+    auto [v, omega] = desired(s, k);
+    // no faster than the accelerations allow within a period
+    v = std::clamp(v, s.v - lim.acc_v * period, s.v + lim.acc_v * period);
+    omega = std::clamp(omega, s.omega - lim.acc_omega * period, s.omega + lim.acc_omega * period);
+    v = std::max(v, 0.0);
+    if (window_.admissible(v, omega, lim.acc_v)) {
+      decision_ = {};
+      decision_.v = v;
+      decision_.omega = omega;
+      decision_.outcome = v > 0.0 ? DwaDecision::Outcome::drive : DwaDecision::Outcome::rotate;
+      acc_ = {(v - s.v) / period, (omega - s.omega) / period};
+      return acc_;
+    }
+  }
   DwaLimits window_limits = dwa_limits_;
   if (goal_ && target_ && !goals_are_waypoints() &&
       (*target_ - *goal_).norm() < 0.5 * params_.goal_tolerance) {

@@ -94,6 +94,10 @@ class DynamicWindow {
   // capped at the clearance horizon; the horizon for v <= 0.
   double obstacle_distance(double v, double omega) const;
 
+  // Whether the robot may command (v, omega) for one period: it does not reach an obstacle
+  // within the period and can stop before one after it, braking at `brake` m/s^2.
+  bool admissible(double v, double omega, double brake) const;
+
   // Phase one and two from the current velocities. `target` in the robot frame (nullopt: no
   // target, heading does not count).
   DwaDecision decide(double v, double omega, const std::optional<Eigen::Vector2d>& target,

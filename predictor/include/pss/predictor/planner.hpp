@@ -133,7 +133,9 @@ class ValueIterationPlanner {
   // descent path from `from` that is in line of sight (through free inflated-grid cells) and
   // within params.lookahead; nullopt when `from` cannot reach the goal. From a start inside the
   // inflation, the target is the free cell it snaps to.
-  std::optional<Eigen::Vector2d> target(const ValueFunction& vf, const Eigen::Vector2d& from) const;
+  // `lookahead` (metres) instead of params.lookahead when given.
+  std::optional<Eigen::Vector2d> target(const ValueFunction& vf, const Eigen::Vector2d& from,
+                                        std::optional<double> lookahead = {}) const;
 
   // The raw steepest-descent cell path from the cell `from` snaps to down to the goal cell
   // (empty when unreachable).

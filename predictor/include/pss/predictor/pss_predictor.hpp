@@ -58,6 +58,11 @@ struct PssParams {
                                         // own speed or turn rate
   double driving_speed = 0.05;          // m/s: slower syncs do not tell the cruise speed
   std::size_t min_samples = 3;          // driving syncs needed before the percentile is used
+  // the robot's own motion, continued from the sync and fading into following the plan
+  double steer_time = 1.0;          // s: the sync's turn rate gives way to the path's this fast
+  double speed_time = 1e9;          // s: the sync's speed relaxes to the cruise speed this fast
+  double follow_lookahead = 1.5;    // m: the path point steered for
+  bool follow = true;               // steer for the path (else the dynamic window's objective)
   std::size_t history = 256;            // the most recent syncs learned from
   double default_speed_fraction = 0.5;  // of v_max, until the stream has shown driving
   double min_speed_fraction = 0.1;      // learned limits stay above these fractions of the
@@ -112,6 +117,8 @@ class PssPredictor : public RolloutPredictor {
   // where the dynamic window should head from p: the planner's target, else the goal, else a
   // point far along the sync's heading
   std::optional<Eigen::Vector2d> next_target(const Eigen::Vector2d& p) const;
+  // the velocities the robot would command k steps after the sync, without obstacles
+  std::pair<double, double> desired(const RobotState& s, std::int64_t k);
 
   const World& world_;
   const ValueIterationPlanner& planner_;
@@ -130,6 +137,7 @@ class PssPredictor : public RolloutPredictor {
   DwaLimits dwa_limits_;
   DwaDecision decision_;
   Acceleration acc_;
+  double sync_speed_ = 0.0, sync_turn_ = 0.0, cruise_ = 0.0;
   bool at_goal_ = false;
   // how the goal changed in the stream so far: while driving, or standing
   std::size_t waypoint_changes_ = 0;
