@@ -154,17 +154,17 @@ LAB_A_FURNITURE = [  # robot lab: a wall bench, an island, racks, a test table, 
     ("chair_lab_a", "wood", 26.15, 26.60, 19.30, 19.75, 0.0, SEAT),
     ("chair_back_lab_a", "wood", 26.15, 26.60, 19.30, 19.38, SEAT, BACK_TOP),
 ]
-LAB_B_FURNITURE = [  # electronics lab: three rows of benches either side of an aisle from the door
-    ("bench_lab_b_1w", "wood", 30.40, 33.60, 10.80, 11.60, 0.0, 0.9),
-    ("bench_lab_b_1e", "wood", 35.40, 38.40, 10.80, 11.60, 0.0, 0.9),
-    ("bench_lab_b_2w", "wood", 30.40, 33.60, 14.20, 15.00, 0.0, 0.9),
-    ("bench_lab_b_2e", "wood", 35.40, 38.40, 14.20, 15.00, 0.0, 0.9),
-    ("bench_lab_b_3w", "wood", 30.40, 33.60, 17.60, 18.40, 0.0, 0.9),
-    ("bench_lab_b_3e", "wood", 35.40, 38.40, 17.60, 18.40, 0.0, 0.9),
-    ("chair_lab_b_a", "wood", 31.00, 31.45, 11.70, 12.15, 0.0, SEAT),
-    ("chair_lab_b_b", "wood", 32.40, 32.85, 11.70, 12.15, 0.0, SEAT),
-    ("chair_lab_b_c", "wood", 36.00, 36.45, 11.70, 12.15, 0.0, SEAT),
-    ("chair_lab_b_d", "wood", 37.40, 37.85, 11.70, 12.15, 0.0, SEAT),
+LAB_B_FURNITURE = [  # electronics lab: three rows of benches either side of a 2.6 m aisle from the door
+    ("bench_lab_b_1w", "wood", 30.20, 33.20, 10.80, 11.60, 0.0, 0.9),
+    ("bench_lab_b_1e", "wood", 35.80, 38.60, 10.80, 11.60, 0.0, 0.9),
+    ("bench_lab_b_2w", "wood", 30.20, 33.20, 14.20, 15.00, 0.0, 0.9),
+    ("bench_lab_b_2e", "wood", 35.80, 38.60, 14.20, 15.00, 0.0, 0.9),
+    ("bench_lab_b_3w", "wood", 30.20, 33.20, 17.60, 18.40, 0.0, 0.9),
+    ("bench_lab_b_3e", "wood", 35.80, 38.60, 17.60, 18.40, 0.0, 0.9),
+    ("chair_lab_b_a", "wood", 30.80, 31.25, 11.70, 12.15, 0.0, SEAT),
+    ("chair_lab_b_b", "wood", 31.90, 32.35, 11.70, 12.15, 0.0, SEAT),
+    ("chair_lab_b_c", "wood", 36.60, 37.05, 11.70, 12.15, 0.0, SEAT),
+    ("chair_lab_b_d", "wood", 37.70, 38.15, 11.70, 12.15, 0.0, SEAT),
     ("shelf_lab_b", "metal", 38.70, 39.20, 8.00, 10.00, 0.0, 1.9),
     ("cabinet_lab_b", "metal", 29.60, 31.60, 7.30, 7.90, 0.0, 1.0),
 ]
@@ -419,15 +419,16 @@ def manifest():
         "materials": materials,
         "grid": {"cell_size": 0.05, "z_min": 0.05, "z_max": 1.5},
         "cameras": {
-            # high in the hall's south-west corner, over the pillars to the wide opening
-            "hall": {"position": [0.6, 0.6, 3.4], "look_at": [11.0, 15.0, 0.3], "fov_deg": 60},
+            # high in the hall's south-east corner by the glass door, over the pillars to the
+            # entrance and the reception
+            "hall": {"position": [15.5, 0.5, 4.5], "look_at": [5.0, 17.0, 0.0], "fov_deg": 60},
             # high at the north corridor's west end, down its length
             "ring_north": {"position": [17.0, ny, 2.5], "look_at": [38.0, ny, 0.3], "fov_deg": 60},
             # at the east corridor's south end, north through the pinch at the riser
             "ring_east": {"position": [ex + 0.4, Y_SCOR[0] + 0.3, 2.5], "look_at": [ex, 22.0, 0.3],
                           "fov_deg": 60},
             # high and oblique from the south, the whole floor in view
-            "overview": {"position": [X_MAX / 2, -22.0, 36.0], "look_at": [X_MAX / 2, Y_MAX / 2, 0.0],
+            "overview": {"position": [X_MAX / 2, -17.0, 33.0], "look_at": [X_MAX / 2, Y_MAX / 2, 0.0],
                          "fov_deg": 60},
         },
         "start": {"x": 2.0, "y": 14.5, "theta": 0.0},
