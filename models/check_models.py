@@ -336,7 +336,8 @@ def check_institute(print_map):
     openings = [("hall door", gi.X_HALL[1], gi.X_WCOR[0]) + gi.HALL_DOOR + (gi.DOOR_H,),
                 ("hall opening", gi.X_HALL[1], gi.X_WCOR[0]) + gi.HALL_OPENING + (gi.WIDE_H,),
                 ("lab_a door",) + gi.LAB_A_DOOR + (gi.Y_CORE[1], gi.Y_NCOR[0], gi.DOOR_H),
-                ("lab_b door",) + gi.LAB_B_DOOR + (gi.Y_SCOR[1], gi.Y_CORE[0], gi.DOOR_H)]
+                ("lab_b door",) + gi.LAB_B_DOOR + (gi.Y_SCOR[1], gi.Y_CORE[0], gi.DOOR_H),
+                ("lab door", gi.LAB_A_SPLIT, gi.LAB_A_SPLIT + gi.WALL_T) + gi.LAB_LINK_DOOR + (gi.DOOR_H,)]
     for name, door in (("workshop", gi.WORKSHOP_DOOR), ("arena", gi.ARENA_DOOR), ("server", gi.SERVER_DOOR)):
         openings.append(("%s door" % name, gi.X_ECOR[1], gi.X_WING[0]) + door + (gi.DOOR_H,))
     for r in gi.row_rooms():

@@ -6,7 +6,7 @@ A research institute's floor, the second synthetic building next to the office: 
 hall with pillars, display stands and a cafe on the west; east of it a ring of corridors (the loop)
 around a core of two labs, with offices and a meeting room along its north and south sides and a
 wing of three labs on its east side. The ring has a wide side (3.2 m, north and west), a normal
-side (2.0 to 2.2 m, south and east) and a pinch of 1.2 m beside a riser shaft on the east side; the
+side (2.4 m, south and east) and a pinch of 1.2 m beside a riser shaft on the east side; the
 hall reaches it through a 4 m opening and a 1.1 m glass door. Every wall segment and piece of
 furniture is a closed box, the pillars, table tops and a drum are closed cylinders (boundary
 representation). Metres, z up, x east and y north (REP-103). Python 3 standard library only; the
@@ -35,32 +35,33 @@ PANE = 1.8               # longest glass pane between two posts
 # the plan by inner faces (x east, y north); the interior is x 0 .. 50, y 0 .. 29.2
 X_HALL = (0.0, 16.0)     # the hall; its east wall 16.0 .. 16.12 (glass between the rows)
 X_WCOR = (16.12, 19.32)  # west corridor of the ring, 3.2 m
-X_CORE = (19.44, 39.28)  # the core: lab A (west) and lab B (east)
-X_ECOR = (39.4, 41.6)    # east corridor of the ring, 2.2 m
+X_CORE = (19.44, 39.08)  # the core: lab A (west) and lab B (east)
+X_ECOR = (39.2, 41.6)    # east corridor of the ring, 2.4 m
 X_WING = (41.72, 50.0)   # the east wing: workshop, arena, server room
 Y_SROW = (0.0, 5.0)      # south row of rooms
-Y_SCOR = (5.12, 7.12)    # south corridor of the ring, 2.0 m
-Y_CORE = (7.24, 20.76)
+Y_SCOR = (5.12, 7.52)    # south corridor of the ring, 2.4 m
+Y_CORE = (7.64, 20.76)
 Y_NCOR = (20.88, 24.08)  # north corridor of the ring, 3.2 m
 Y_NROW = (24.2, 29.2)    # north row of rooms
 X_MAX, Y_MAX = X_WING[1], Y_NROW[1]
 
 ROW_ROOM = 5.0           # rooms of the north and south rows: 5.0 x 5.0 m clear
 ROW_ROOMS = 5
-DOOR_W = 1.0             # office door
+DOOR_W = 1.2             # office door
 DOOR_U0 = 1.0            # an office door spans u = 1.0 .. 2.0 (room coordinates, unmirrored)
-LAB_A_SPLIT = 29.3       # the partition between lab A and lab B: x 29.3 .. 29.42
+LAB_A_SPLIT = 29.2       # the partition between lab A and lab B: x 29.2 .. 29.32
 WING_SPLITS = (9.6, 19.5)  # wing partitions: y 9.6 .. 9.72 and 19.5 .. 19.62
 
 # openings (clear ranges along their wall)
-HALL_DOOR = (8.4, 9.5)       # narrow glass door hall - west corridor, 1.1 m
+HALL_DOOR = (5.77, 6.87)     # narrow glass door hall - ring, 1.1 m, on the south corridor's axis
 HALL_OPENING = (15.0, 19.0)  # wide opening hall - west corridor, 4.0 m
 LAB_A_DOOR = (23.0, 24.6)    # lab A's double door on the north corridor, 1.6 m
-LAB_B_DOOR = (34.0, 35.0)    # lab B's door on the south corridor, 1.0 m
-WORKSHOP_DOOR = (7.6, 8.8)   # wing doors on the east corridor: 1.2, 1.6 and 1.0 m
+LAB_B_DOOR = (33.9, 35.1)    # lab B's door on the south corridor, 1.2 m
+LAB_LINK_DOOR = (13.4, 14.6) # the door between lab A and lab B, 1.2 m
+WORKSHOP_DOOR = (8.0, 9.2)   # wing doors on the east corridor: 1.2, 1.6 and 1.0 m
 ARENA_DOOR = (15.0, 16.6)
 SERVER_DOOR = (21.8, 22.8)
-RISER = (39.4, 40.4, 10.6, 13.6)  # the riser shaft in the east corridor; the pinch beside it 1.2 m
+RISER = (39.2, 40.4, 10.6, 13.6)  # the riser shaft in the east corridor; the pinch beside it 1.2 m
 
 # name: diffuse colour, opacity, specular, sonar reflection (paper 3.4, degrees)
 MATERIALS = {
@@ -121,10 +122,10 @@ PILLAR_R = 0.3
 VITRINES = [("a", 6.0, 8.5), ("b", 10.0, 8.5), ("c", 6.0, 2.5), ("d", 10.0, 2.5)]  # 0.8 m square
 CAFE_TABLES = [("a", 6.5, 26.4), ("b", 10.0, 26.4), ("c", 13.5, 26.4)]  # round, radius 0.4
 HALL_FURNITURE = [
-    ("table_exhibit_hall", "wood", 12.60, 15.00, 1.40, 2.60, 0.0, 0.75),
+    ("table_exhibit_hall", "wood", 12.40, 14.60, 1.40, 2.60, 0.0, 0.75),
     ("panel_display_hall_a", "wood", 5.00, 7.00, 20.46, 20.54, 0.0, 1.8),
     ("panel_display_hall_b", "wood", 9.00, 11.00, 20.46, 20.54, 0.0, 1.8),
-    ("desk_reception", "wood", 0.80, 2.80, 18.00, 18.70, 0.0, 1.05),
+    ("desk_reception", "wood", 0.80, 2.40, 18.00, 18.70, 0.0, 1.05),
     ("desk_reception_return", "wood", 0.80, 1.40, 18.70, 19.80, 0.0, 1.05),
     ("chair_reception", "wood", 1.70, 2.15, 18.95, 19.40, 0.0, SEAT),
     ("chair_back_reception", "wood", 1.70, 2.15, 19.32, 19.40, SEAT, BACK_TOP),
@@ -146,27 +147,27 @@ NORTH_CORRIDOR_FURNITURE = [
 LAB_A_FURNITURE = [  # robot lab: a wall bench, an island, racks, a test table, a desk
     ("bench_lab_a_wall", "wood", 19.54, 20.34, 8.00, 19.00, 0.0, 0.9),
     ("bench_lab_a_island", "wood", 22.00, 26.00, 9.20, 10.20, 0.0, 0.9),
-    ("rack_lab_a_south", "metal", 28.70, 29.25, 8.00, 11.00, 0.0, 1.9),
-    ("rack_lab_a_north", "metal", 28.70, 29.25, 16.50, 19.50, 0.0, 1.9),
-    ("table_lab_a", "wood", 26.80, 28.20, 12.80, 15.20, 0.0, 0.75),
+    ("rack_lab_a_south", "metal", 28.60, 29.15, 8.00, 11.00, 0.0, 1.9),
+    ("rack_lab_a_north", "metal", 28.60, 29.15, 16.50, 19.50, 0.0, 1.9),
+    ("table_lab_a", "wood", 26.40, 27.80, 7.90, 9.30, 0.0, 0.75),
     ("cabinet_lab_a", "metal", 20.50, 21.70, 20.10, 20.70, 0.0, 1.0),
     ("desk_lab_a", "wood", 25.60, 27.20, 19.90, 20.70, 0.0, 0.75),
     ("chair_lab_a", "wood", 26.15, 26.60, 19.30, 19.75, 0.0, SEAT),
     ("chair_back_lab_a", "wood", 26.15, 26.60, 19.30, 19.38, SEAT, BACK_TOP),
 ]
-LAB_B_FURNITURE = [  # electronics lab: three rows of benches either side of a 2.6 m aisle from the door
-    ("bench_lab_b_1w", "wood", 30.20, 33.20, 10.80, 11.60, 0.0, 0.9),
-    ("bench_lab_b_1e", "wood", 35.80, 38.60, 10.80, 11.60, 0.0, 0.9),
-    ("bench_lab_b_2w", "wood", 30.20, 33.20, 14.20, 15.00, 0.0, 0.9),
-    ("bench_lab_b_2e", "wood", 35.80, 38.60, 14.20, 15.00, 0.0, 0.9),
-    ("bench_lab_b_3w", "wood", 30.20, 33.20, 17.60, 18.40, 0.0, 0.9),
-    ("bench_lab_b_3e", "wood", 35.80, 38.60, 17.60, 18.40, 0.0, 0.9),
-    ("chair_lab_b_a", "wood", 30.80, 31.25, 11.70, 12.15, 0.0, SEAT),
-    ("chair_lab_b_b", "wood", 31.90, 32.35, 11.70, 12.15, 0.0, SEAT),
-    ("chair_lab_b_c", "wood", 36.60, 37.05, 11.70, 12.15, 0.0, SEAT),
-    ("chair_lab_b_d", "wood", 37.70, 38.15, 11.70, 12.15, 0.0, SEAT),
-    ("shelf_lab_b", "metal", 38.70, 39.20, 8.00, 10.00, 0.0, 1.9),
-    ("cabinet_lab_b", "metal", 29.60, 31.60, 7.30, 7.90, 0.0, 1.0),
+LAB_B_FURNITURE = [  # electronics lab: open floor inside the door, then three rows of benches
+    ("bench_lab_b_1w", "wood", 30.20, 33.20, 12.00, 12.80, 0.0, 0.9),  # either side of a 2.6 m aisle
+    ("bench_lab_b_1e", "wood", 35.80, 38.60, 12.00, 12.80, 0.0, 0.9),
+    ("bench_lab_b_2w", "wood", 30.20, 33.20, 15.20, 16.00, 0.0, 0.9),
+    ("bench_lab_b_2e", "wood", 35.80, 38.60, 15.20, 16.00, 0.0, 0.9),
+    ("bench_lab_b_3w", "wood", 30.20, 33.20, 18.20, 19.00, 0.0, 0.9),
+    ("bench_lab_b_3e", "wood", 35.80, 38.60, 18.20, 19.00, 0.0, 0.9),
+    ("chair_lab_b_a", "wood", 30.80, 31.25, 11.40, 11.85, 0.0, SEAT),
+    ("chair_lab_b_b", "wood", 31.90, 32.35, 11.40, 11.85, 0.0, SEAT),
+    ("chair_lab_b_c", "wood", 36.60, 37.05, 11.40, 11.85, 0.0, SEAT),
+    ("chair_lab_b_d", "wood", 37.70, 38.15, 11.40, 11.85, 0.0, SEAT),
+    ("shelf_lab_b", "metal", 38.50, 39.00, 8.20, 10.20, 0.0, 1.9),
+    ("cabinet_lab_b", "metal", 29.60, 31.60, 7.70, 8.30, 0.0, 1.0),
 ]
 WORKSHOP_FURNITURE = [
     ("bench_workshop", "wood", 49.20, 49.90, 1.00, 8.00, 0.0, 0.9),
@@ -225,7 +226,7 @@ def rooms():
         {"name": "lab_a", "kind": "lab", "door": (mid(LAB_A_DOOR), Y_CORE[1] + WALL_T / 2),
          "centre": (24.4, 14.0), "door_width": LAB_A_DOOR[1] - LAB_A_DOOR[0], "wall": "x"},
         {"name": "lab_b", "kind": "lab", "door": (mid(LAB_B_DOOR), Y_CORE[0] - WALL_T / 2),
-         "centre": (34.5, 12.9), "door_width": LAB_B_DOOR[1] - LAB_B_DOOR[0], "wall": "x"},
+         "centre": (34.5, 9.8), "door_width": LAB_B_DOOR[1] - LAB_B_DOOR[0], "wall": "x"},
         {"name": "workshop", "kind": "lab", "door": (X_WING[0] - WALL_T / 2, mid(WORKSHOP_DOOR)),
          "centre": (45.5, 6.0), "door_width": WORKSHOP_DOOR[1] - WORKSHOP_DOOR[0], "wall": "y"},
         {"name": "arena", "kind": "lab", "door": (X_WING[0] - WALL_T / 2, mid(ARENA_DOOR)),
@@ -367,15 +368,15 @@ def build():
     row(mesh, "north")
     row(mesh, "south")
 
-    # the core: north and south walls run its whole length, west, east and the lab partition
-    # fit between them
+    # the core: north and south walls run its whole length, west, east and the lab partition (with
+    # the door between the labs) fit between them
     cx0, cx1 = X_WCOR[1], X_ECOR[0]
     wall(mesh, "core_north", "x", cx0, cx1, Y_CORE[1], Y_NCOR[0], [("lab_a",) + LAB_A_DOOR])
     wall(mesh, "core_south", "x", cx0, cx1, Y_SCOR[1], Y_CORE[0], [("lab_b",) + LAB_B_DOOR])
     mesh.box("wall_core_west", "plaster", cx0, X_CORE[0], Y_CORE[0], Y_CORE[1], 0.0, WALL_H)
     mesh.box("wall_core_east", "plaster", X_CORE[1], cx1, Y_CORE[0], Y_CORE[1], 0.0, WALL_H)
-    mesh.box("wall_partition_lab_a_lab_b", "plaster", LAB_A_SPLIT, LAB_A_SPLIT + WALL_T,
-             Y_CORE[0], Y_CORE[1], 0.0, WALL_H)
+    wall(mesh, "partition_lab_a_lab_b", "y", Y_CORE[0], Y_CORE[1], LAB_A_SPLIT, LAB_A_SPLIT + WALL_T,
+         [("lab_a_lab_b",) + LAB_LINK_DOOR])
     rx0, rx1, ry0, ry1 = RISER
     mesh.box("riser_east_corridor", "concrete", rx0, rx1, ry0, ry1, 0.0, WALL_H)
 
