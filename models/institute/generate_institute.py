@@ -45,10 +45,9 @@ Y_NCOR = (20.88, 24.08)  # north corridor of the ring, 3.2 m
 Y_NROW = (24.2, 29.2)    # north row of rooms
 X_MAX, Y_MAX = X_WING[1], Y_NROW[1]
 
-ROW_ROOM = 5.0           # rooms of the north and south rows: 5.0 x 5.0 m clear
-ROW_ROOMS = 5
+ROW_ROOM = 5.0           # five rooms in each of the north and south rows: 5.0 x 5.0 m clear
 DOOR_W = 1.2             # office door
-DOOR_U0 = 1.0            # an office door spans u = 1.0 .. 2.0 (room coordinates, unmirrored)
+DOOR_U0 = 1.0            # an office door spans u = 1.0 .. 2.2 (room coordinates, unmirrored)
 LAB_A_SPLIT = 29.2       # the partition between lab A and lab B: x 29.2 .. 29.32
 WING_SPLITS = (9.6, 19.5)  # wing partitions: y 9.6 .. 9.72 and 19.5 .. 19.62
 
@@ -57,7 +56,7 @@ HALL_DOOR = (5.77, 6.87)     # narrow glass door hall - ring, 1.1 m, on the sout
 HALL_OPENING = (15.0, 19.0)  # wide opening hall - west corridor, 4.0 m
 LAB_A_DOOR = (23.0, 24.6)    # lab A's double door on the north corridor, 1.6 m
 LAB_B_DOOR = (33.9, 35.1)    # lab B's door on the south corridor, 1.2 m
-LAB_LINK_DOOR = (13.4, 14.6) # the door between lab A and lab B, 1.2 m
+LAB_LINK_DOOR = (13.4, 14.6)  # the door between lab A and lab B, 1.2 m
 WORKSHOP_DOOR = (8.0, 9.2)   # wing doors on the east corridor: 1.2, 1.6 and 1.0 m
 ARENA_DOOR = (15.0, 16.6)
 SERVER_DOOR = (21.8, 22.8)
@@ -74,7 +73,7 @@ MATERIALS = {
 }
 
 # furniture of a row room in room coordinates: u along +x from the room's west face, w into the
-# room from the corridor wall's room-side face; the door spans u = 1.0 .. 2.0, the centre is
+# room from the corridor wall's room-side face; the door spans u = 1.0 .. 2.2, the centre is
 # (2.5, 2.5) (name, material, u0, u1, w0, w1, z0, z1)
 SEAT, BACK_TOP = 0.45, 0.95
 OFFICE_LAYOUT = [
@@ -155,8 +154,10 @@ LAB_A_FURNITURE = [  # robot lab: a wall bench, an island, racks, a test table, 
     ("chair_lab_a", "wood", 26.15, 26.60, 19.30, 19.75, 0.0, SEAT),
     ("chair_back_lab_a", "wood", 26.15, 26.60, 19.30, 19.38, SEAT, BACK_TOP),
 ]
-LAB_B_FURNITURE = [  # electronics lab: open floor inside the door, then three rows of benches
-    ("bench_lab_b_1w", "wood", 30.20, 33.20, 12.00, 12.80, 0.0, 0.9),  # either side of a 2.6 m aisle
+# electronics lab: open floor inside the door, then three rows of benches either side of a 2.6 m
+# aisle
+LAB_B_FURNITURE = [
+    ("bench_lab_b_1w", "wood", 30.20, 33.20, 12.00, 12.80, 0.0, 0.9),
     ("bench_lab_b_1e", "wood", 35.80, 38.60, 12.00, 12.80, 0.0, 0.9),
     ("bench_lab_b_2w", "wood", 30.20, 33.20, 15.20, 16.00, 0.0, 0.9),
     ("bench_lab_b_2e", "wood", 35.80, 38.60, 15.20, 16.00, 0.0, 0.9),
