@@ -9,7 +9,7 @@ packages=(
   # the Debian package (cpack: dpkg-shlibdeps finds its Depends)
   dpkg-dev file
   # world model, ray casting, images
-  libeigen3-dev libassimp-dev libembree-dev libpng-dev libturbojpeg0-dev
+  libeigen3-dev libassimp-dev libembree-dev libpng-dev zlib1g-dev libturbojpeg0-dev
   # off-screen OpenGL: OSMesa and EGL (Mesa's llvmpipe on a CPU), GLSL validation at build time
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgles-dev libgl-dev libgbm-dev glslang-tools
   # service

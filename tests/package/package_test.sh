@@ -33,7 +33,7 @@ cd "$tmp"
 if "$p/bin/pss" render --world no_such_world --pose 2.5,0,0 --out "$tmp/b.png" 2> "$tmp/err"; then
   fail "an unknown world name was accepted"
 fi
-grep -q "bundled: office, prefix_only" "$tmp/err" || fail "unknown world: $(cat "$tmp/err")"
+grep -q "bundled: .*office, prefix_only" "$tmp/err" || fail "unknown world: $(cat "$tmp/err")"
 
 # the installed pss serves the bundled office with its demo robot
 "$p/bin/pss" serve --world office --port 0 --demo > "$tmp/serve.log" 2>&1 &

@@ -39,7 +39,7 @@ void prepend_world_options(std::vector<OptionSpec>& specs) {
   specs.insert(specs.begin(),
                {{"world", "W",
                  "world manifest (.json), mesh, ROS map (.yaml), or a bundled world by name "
-                 "(office)"},
+                 "(office, institute)"},
                 {"robot-model", "R.json",
                  "robot description (radius, limits, sensors) instead of the world's robot"}});
 }
