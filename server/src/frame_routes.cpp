@@ -279,21 +279,13 @@ FrameJob frame_job(const Prediction& p, const FrameRoutes::Params& q, const Worl
   job.format = format;
   job.quality = q.quality;
   job.cache = cache;
-  const SceneRobot solid{{}, {1, 1, 1, 0}, false, ""};
-  if (p.pss) {
-    job.scene.robots.push_back(solid);
-    job.scene.robots.back().pose = p.pss->pose;
-    job.scene.robots.back().label = "pss";
-  }
-  if (p.extrapolation) {
-    if (p.pss) {
-      job.scene.robots.push_back(ghost_robot(p.extrapolation->pose, 1, "extrapolation"));
-    } else {
-      job.scene.robots.push_back(solid);
-      job.scene.robots.back().pose = p.extrapolation->pose;
-      job.scene.robots.back().label = "extrapolation";
-    }
-  }
+  // the predicted robot; with both predictors the extrapolation as a ghost beside it
+  const Eigen::Vector4f own_colours(1, 1, 1, 0);
+  if (p.pss) job.scene.robots.push_back({p.pss->pose, own_colours, false, "pss"});
+  if (p.extrapolation && p.pss)
+    job.scene.robots.push_back(ghost_robot(p.extrapolation->pose, 1, "extrapolation"));
+  else if (p.extrapolation)
+    job.scene.robots.push_back({p.extrapolation->pose, own_colours, false, "extrapolation"});
   // overlays of the robot the camera follows
   const Pose2 focus = p.pss ? p.pss->pose : p.extrapolation->pose;
   SceneOverlays& o = job.scene.overlays;

@@ -58,6 +58,28 @@ try {
     }
     return { differ, total, px, py, width: c.width, height: c.height };
   })()`);
+  // the spread is drawn when the state reply has one (here put into the page's last reply):
+  // pixels 1 m from the robot, inside a 1.5 m spread, change; with no spread they do not
+  result.spread = await page.evaluate(`(() => {
+    const c = document.getElementById("plan"), g = c.getContext("2d");
+    const ring = () => {
+      const [px, py] = planPoint(c, view.selected.x, view.selected.y + 1.0);
+      return Array.from(g.getImageData(px - 2, py - 2, 5, 5).data);
+    };
+    const saved = view.selected;
+    view.selected = Object.assign({}, saved, { spread: undefined });
+    drawPlan();
+    const without = ring();
+    view.selected = Object.assign({}, saved, { spread: 1.5 });
+    drawPlan();
+    const withSpread = ring();
+    view.selected = saved;
+    drawPlan();
+    let differ = 0;
+    for (let i = 0; i < without.length; i += 4)
+      if (Math.abs(without[i] - withSpread[i]) + Math.abs(without[i + 2] - withSpread[i + 2]) > 20) ++differ;
+    return { differ, total: without.length / 4, reply_has_spread: typeof saved.spread === "number" };
+  })()`);
   const png = await page.evaluate(`(() => {
     const img = document.getElementById("frame");
     const c = document.createElement("canvas");

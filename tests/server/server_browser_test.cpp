@@ -106,6 +106,9 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
   EXPECT_EQ(result["camera"], "follow");
   EXPECT_GT(result["plan"]["differ"].get<int>(), result["plan"]["total"].get<int>() / 2)
       << result["plan"].dump();
+  // the spread disc, when a state reply has one: every pixel 1 m from the robot changes (a
+  // translucent blue over the plan); without one nothing is drawn there
+  EXPECT_EQ(result["spread"]["differ"], result["spread"]["total"]) << result["spread"].dump();
   // and in the 3D view: the frame shown is the follow camera's render with the robot (JPEG and
   // the browser's decoder: a few levels per pixel, edges ringing), and differs from the same
   // view rendered without it where the robot stands (the B21 covers about 4% of this view)
