@@ -5,6 +5,7 @@
 #include <numbers>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -38,23 +39,23 @@ std::uint64_t seed_of(const SyncMessage& m) {
 constexpr double kTurningRate =
     0.05;                           // rad/s: a sync turning at least this fast tells the turn rate
 constexpr double kFarAway = 100.0;  // metres: a target "far along the heading"
+// speed persistence: pairs of syncs further apart say little; the time constants tried (s)
+constexpr double kPersistenceGap = 30.0;
+constexpr double kPersistenceCandidates[] = {0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0,
+                                             8.0, 12.0, 16.0, 24.0, 32.0, 64.0, 1e9};
 
 }  // namespace
 
 void SpeedProfile::add(const SyncMessage& m) {
-  speeds_.push_back(std::abs(m.v));
-  turn_rates_.push_back(std::abs(m.omega));
-  if (speeds_.size() > history_) {
-    speeds_.pop_front();
-    turn_rates_.pop_front();
-  }
+  syncs_.push_back({m.stamp, m.pose.x, m.pose.y, std::abs(m.v), std::abs(m.omega)});
+  if (syncs_.size() > history_) syncs_.pop_front();
 }
 
 double SpeedProfile::cruise_speed(const DriveLimits& limits, const PssParams& p) const {
   // the speeds of the syncs that show the robot driving
   std::vector<double> driving;
-  for (double v : speeds_)
-    if (v >= p.driving_speed) driving.push_back(v);
+  for (const Seen& s : syncs_)
+    if (s.v >= p.driving_speed) driving.push_back(s.v);
   double cruise = p.default_speed_fraction * limits.v_max;
   if (driving.size() >= p.min_samples)
     cruise = percentile(std::move(driving), p.speed_percentile);
@@ -66,12 +67,44 @@ double SpeedProfile::cruise_speed(const DriveLimits& limits, const PssParams& p)
 double SpeedProfile::turn_rate(const DriveLimits& limits, const PssParams& p) const {
   // the turn rates of the syncs that show the robot moving or turning
   std::vector<double> moving;
-  for (std::size_t i = 0; i < speeds_.size(); ++i)
-    if (speeds_[i] >= p.driving_speed || turn_rates_[i] >= kTurningRate)
-      moving.push_back(turn_rates_[i]);
+  for (const Seen& s : syncs_)
+    if (s.v >= p.driving_speed || s.omega >= kTurningRate) moving.push_back(s.omega);
   double rate = limits.omega_max;
   if (moving.size() >= p.min_samples) rate = percentile(std::move(moving), p.turn_percentile);
   return std::clamp(rate, p.min_turn_fraction * limits.omega_max, limits.omega_max);
+}
+
+double SpeedProfile::speed_persistence(double cruise, double fallback, const PssParams& p) const {
+  // the pairs of consecutive syncs that drive at both ends: the speed at the first, and the mean
+  // speed to the second
+  struct Pair {
+    double v0, dt, mean;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t i = 1; i < syncs_.size(); ++i) {
+    const Seen& a = syncs_[i - 1];
+    const Seen& b = syncs_[i];
+    const double dt = b.stamp - a.stamp;
+    if (a.v < p.driving_speed || b.v < p.driving_speed || !(dt > 0.0) || dt > kPersistenceGap)
+      continue;
+    pairs.push_back({a.v, dt, std::hypot(b.x - a.x, b.y - a.y) / dt});
+  }
+  if (pairs.size() < p.min_samples) return fallback;
+  // the time constant of the candidates that predicts those means best
+  double best = fallback, best_error = std::numeric_limits<double>::infinity();
+  for (double tau : kPersistenceCandidates) {
+    double error = 0.0;
+    for (const Pair& q : pairs) {
+      const double kept = tau * (1.0 - std::exp(-q.dt / tau)) / q.dt;  // share of v0 - cruise
+      const double r = q.mean - (cruise + (q.v0 - cruise) * kept);
+      error += r * r;
+    }
+    if (error < best_error) {
+      best_error = error;
+      best = tau;
+    }
+  }
+  return best;
 }
 
 namespace {
@@ -91,6 +124,7 @@ PssParams dev_params(PssParams p) {
     else if (k == "speed_time") p.speed_time = v;
     else if (k == "follow_lookahead") p.follow_lookahead = v;
     else if (k == "follow") p.follow = v != 0;
+    else if (k == "goal_mode") p.goal_mode = static_cast<int>(v);
     else if (k == "slow_in_turns") p.slow_in_turns = v != 0;
     else if (k == "speed_percentile") p.speed_percentile = v;
     else if (k == "turn_percentile") p.turn_percentile = v;
@@ -141,7 +175,9 @@ void PssPredictor::begin(const SyncMessage& m) {
   acc_ = {};
   dwa_limits_ = {profile_.cruise_speed(lim, params_), profile_.turn_rate(lim, params_), lim.acc_v,
                  lim.acc_omega};
-  cruise_ = dwa_limits_.v_max;
+  cruise_ = dwa_limits_.v_max;  // the learned cruise speed, before the sync's own
+  speed_time_ = params_.speed_time > 0.0 ? params_.speed_time
+                                         : profile_.speed_persistence(cruise_, 4.0, params_);
   sync_speed_ = std::clamp(m.v, 0.0, lim.v_max);
   sync_turn_ = std::clamp(m.omega, -lim.omega_max, lim.omega_max);
   if (params_.keep_sync_speed) {
@@ -174,7 +210,7 @@ std::pair<double, double> PssPredictor::desired(const RobotState& s, std::int64_
   const DriveLimits& lim = limits();
   const Eigen::Vector2d p(s.pose.x, s.pose.y);
   // speed: the sync's, relaxing to the cruise speed; no goal: the sync's
-  double v = cruise_ + (sync_speed_ - cruise_) * std::exp(-t / params_.speed_time);
+  double v = cruise_ + (sync_speed_ - cruise_) * std::exp(-t / speed_time_);
   if (heading_) v = sync_speed_;
   // the goal in sight: no faster than stopping at it allows
   if (goal_ && !goals_are_waypoints() && target_ && (*target_ - *goal_).norm() < 0.1)

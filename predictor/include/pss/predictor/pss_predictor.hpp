@@ -30,6 +30,7 @@
 
 #include <Eigen/Core>
 #include <deque>
+#include <utility>
 #include <memory>
 #include <optional>
 
@@ -60,9 +61,10 @@ struct PssParams {
   std::size_t min_samples = 3;          // driving syncs needed before the percentile is used
   // the robot's own motion, continued from the sync and fading into following the plan
   double steer_time = 1.0;          // s: the sync's turn rate gives way to the path's this fast
-  double speed_time = 1e9;          // s: the sync's speed relaxes to the cruise speed this fast
+  double speed_time = 0.0;  // s: the sync's speed relaxes to the cruise speed this fast (0: learned)
   double follow_lookahead = 1.5;    // m: the path point steered for
   bool follow = true;               // steer for the path (else the dynamic window's objective)
+  int goal_mode = 1;                // 0: every goal is a stop, 1: learned, 2: waypoints
   std::size_t history = 256;            // the most recent syncs learned from
   double default_speed_fraction = 0.5;  // of v_max, until the stream has shown driving
   double min_speed_fraction = 0.1;      // learned limits stay above these fractions of the
@@ -77,11 +79,19 @@ class SpeedProfile {
   // cruise speed and turn-rate limit, within the drive's limits
   double cruise_speed(const DriveLimits& limits, const PssParams& p) const;
   double turn_rate(const DriveLimits& limits, const PssParams& p) const;
-  std::size_t size() const { return speeds_.size(); }
+  // How long the speed of a sync persists before the robot is back at its cruise speed: the
+  // time constant tau of v(t) = cruise + (v_sync - cruise) exp(-t / tau) that best predicts the
+  // mean speed between consecutive syncs (their distance over their time apart), over the pairs
+  // that drive at both ends; `fallback` until there are min_samples of them.
+  double speed_persistence(double cruise, double fallback, const PssParams& p) const;
+  std::size_t size() const { return syncs_.size(); }
 
  private:
+  struct Seen {
+    double stamp, x, y, v, omega;
+  };
   std::size_t history_;
-  std::deque<double> speeds_, turn_rates_;  // |v|, |omega| of the most recent syncs
+  std::deque<Seen> syncs_;  // the most recent syncs
 };
 
 class PssPredictor : public RolloutPredictor {
@@ -104,7 +114,9 @@ class PssPredictor : public RolloutPredictor {
   bool at_goal() const { return at_goal_; }
   // what the stream says the goals are: stops (the robot is standing when its goal changes)
   // or waypoints of a route (it is driving when its goal changes); stops until shown otherwise
-  bool goals_are_waypoints() const { return waypoint_changes_ > stop_changes_; }
+  bool goals_are_waypoints() const {
+    return params_.goal_mode == 2 || (params_.goal_mode == 1 && waypoint_changes_ > stop_changes_);
+  }
 
   void learn(const SyncMessage& m) override;
   std::size_t learning_window() const override { return params_.history; }
@@ -137,7 +149,7 @@ class PssPredictor : public RolloutPredictor {
   DwaLimits dwa_limits_;
   DwaDecision decision_;
   Acceleration acc_;
-  double sync_speed_ = 0.0, sync_turn_ = 0.0, cruise_ = 0.0;
+  double sync_speed_ = 0.0, sync_turn_ = 0.0, cruise_ = 0.0, speed_time_ = 0.0;
   bool at_goal_ = false;
   // how the goal changed in the stream so far: while driving, or standing
   std::size_t waypoint_changes_ = 0;
