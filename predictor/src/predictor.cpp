@@ -32,6 +32,11 @@ void RolloutPredictor::sync(const SyncMessage& m) {
   restart();
 }
 
+void RolloutPredictor::resynchronise(const SyncMessage& m) {
+  sync_ = m;
+  restart();
+}
+
 void RolloutPredictor::restart() {
   state_ = sync_->state();
   state_.pose.theta = wrap_angle(state_.pose.theta);

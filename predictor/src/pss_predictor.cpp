@@ -2,12 +2,10 @@
 
 #include <algorithm>
 #include <bit>
-#include <numbers>
 #include <cassert>
 #include <cmath>
 #include <limits>
-#include <cstdlib>
-#include <string>
+#include <numbers>
 #include <vector>
 
 #include "pss/predictor/planner.hpp"
@@ -24,25 +22,29 @@ double percentile(std::vector<double> values, double p) {
   return values[k];
 }
 
-// a value's robot-frame coordinates
+// a point's robot-frame coordinates
 Eigen::Vector2d to_robot_frame(const Pose2& pose, const Eigen::Vector2d& p) {
   const double c = std::cos(pose.theta), s = std::sin(pose.theta);
   const Eigen::Vector2d d = p - Eigen::Vector2d(pose.x, pose.y);
   return {c * d.x() + s * d.y(), -s * d.x() + c * d.y()};
 }
 
-// a reproducible seed from what identifies a sync
-std::uint64_t seed_of(const SyncMessage& m) {
-  return std::bit_cast<std::uint64_t>(m.stamp) ^ (m.seq.value_or(0) * 0x9e3779b97f4a7c15ULL);
+// a reproducible seed from what identifies a sync, and the ensemble member
+std::uint64_t seed_of(const SyncMessage& m, std::uint64_t member) {
+  return std::bit_cast<std::uint64_t>(m.stamp) ^ (m.seq.value_or(0) * 0x9e3779b97f4a7c15ULL) ^
+         (member * 0xd1b54a32d192ed03ULL);
 }
 
-constexpr double kTurningRate =
-    0.05;                           // rad/s: a sync turning at least this fast tells the turn rate
-constexpr double kFarAway = 100.0;  // metres: a target "far along the heading"
-// speed persistence: pairs of syncs further apart say little; the time constants tried (s)
+constexpr double kTurningRate = 0.05;  // rad/s: a sync turning this fast tells the turn rate
+constexpr double kFarAway = 100.0;     // metres: a target "far along the heading"
+// speed persistence: pairs of syncs further apart say little; the time constants tried (s), and
+// the one assumed until the stream has shown enough
 constexpr double kPersistenceGap = 30.0;
-constexpr double kPersistenceCandidates[] = {0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0,
+constexpr double kPersistenceCandidates[] = {0.5, 1.0,  1.5,  2.0,  3.0,  4.0,  6.0,
                                              8.0, 12.0, 16.0, 24.0, 32.0, 64.0, 1e9};
+constexpr double kDefaultPersistence = 4.0;
+// the goal counts as in sight when the planner's target is this close to it
+constexpr double kGoalInSight = 0.1;  // m
 
 }  // namespace
 
@@ -61,7 +63,7 @@ double SpeedProfile::cruise_speed(const DriveLimits& limits, const PssParams& p)
     cruise = percentile(std::move(driving), p.speed_percentile);
   else if (!driving.empty())
     cruise = *std::max_element(driving.begin(), driving.end());
-  return std::clamp(cruise, p.min_speed_fraction * limits.v_max, limits.v_max);
+  return std::max(cruise, p.min_speed_fraction * limits.v_max);
 }
 
 double SpeedProfile::turn_rate(const DriveLimits& limits, const PssParams& p) const {
@@ -71,32 +73,47 @@ double SpeedProfile::turn_rate(const DriveLimits& limits, const PssParams& p) co
     if (s.v >= p.driving_speed || s.omega >= kTurningRate) moving.push_back(s.omega);
   double rate = limits.omega_max;
   if (moving.size() >= p.min_samples) rate = percentile(std::move(moving), p.turn_percentile);
-  return std::clamp(rate, p.min_turn_fraction * limits.omega_max, limits.omega_max);
+  return std::max(rate, p.min_turn_fraction * limits.omega_max);
+}
+
+double SpeedProfile::top_speed() const {
+  double top = 0.0;
+  for (const Seen& s : syncs_) top = std::max(top, s.v);
+  return top;
+}
+
+double SpeedProfile::top_turn_rate() const {
+  double top = 0.0;
+  for (const Seen& s : syncs_) top = std::max(top, s.omega);
+  return top;
+}
+
+double SpeedProfile::expected_travel(double v0, double dt, double cruise, double tau) {
+  // the integral of cruise + (v0 - cruise) exp(-t / tau) over [0, dt]
+  return cruise * dt + (v0 - cruise) * tau * (1.0 - std::exp(-dt / tau));
 }
 
 double SpeedProfile::speed_persistence(double cruise, double fallback, const PssParams& p) const {
-  // the pairs of consecutive syncs that drive at both ends: the speed at the first, and the mean
-  // speed to the second
-  struct Pair {
-    double v0, dt, mean;
-  };
-  std::vector<Pair> pairs;
+  // the pairs of consecutive syncs that drive at both ends
+  std::size_t pairs = 0;
   for (std::size_t i = 1; i < syncs_.size(); ++i) {
-    const Seen& a = syncs_[i - 1];
-    const Seen& b = syncs_[i];
-    const double dt = b.stamp - a.stamp;
-    if (a.v < p.driving_speed || b.v < p.driving_speed || !(dt > 0.0) || dt > kPersistenceGap)
-      continue;
-    pairs.push_back({a.v, dt, std::hypot(b.x - a.x, b.y - a.y) / dt});
+    const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
+    pairs += syncs_[i - 1].v >= p.driving_speed && syncs_[i].v >= p.driving_speed && dt > 0.0 &&
+             dt <= kPersistenceGap;
   }
-  if (pairs.size() < p.min_samples) return fallback;
-  // the time constant of the candidates that predicts those means best
+  if (pairs < p.min_samples) return fallback;
+  // the candidate that predicts their mean speeds best
   double best = fallback, best_error = std::numeric_limits<double>::infinity();
   for (double tau : kPersistenceCandidates) {
     double error = 0.0;
-    for (const Pair& q : pairs) {
-      const double kept = tau * (1.0 - std::exp(-q.dt / tau)) / q.dt;  // share of v0 - cruise
-      const double r = q.mean - (cruise + (q.v0 - cruise) * kept);
+    for (std::size_t i = 1; i < syncs_.size(); ++i) {
+      const Seen& a = syncs_[i - 1];
+      const Seen& b = syncs_[i];
+      const double dt = b.stamp - a.stamp;
+      if (a.v < p.driving_speed || b.v < p.driving_speed || !(dt > 0.0) || dt > kPersistenceGap)
+        continue;
+      const double r =
+          (std::hypot(b.x - a.x, b.y - a.y) - expected_travel(a.v, dt, cruise, tau)) / dt;
       error += r * r;
     }
     if (error < best_error) {
@@ -107,85 +124,127 @@ double SpeedProfile::speed_persistence(double cruise, double fallback, const Pss
   return best;
 }
 
-namespace {
-PssParams dev_params(PssParams p) {
-  const char* env = std::getenv("PSS_DEV");
-  if (!env) return p;
-  std::string s(env);
-  std::size_t i = 0;
-  while (i < s.size()) {
-    std::size_t j = s.find(',', i);
-    if (j == std::string::npos) j = s.size();
-    const std::string kv = s.substr(i, j - i);
-    const auto eq = kv.find('=');
-    const std::string k = kv.substr(0, eq);
-    const double v = std::stod(kv.substr(eq + 1));
-    if (k == "steer_time") p.steer_time = v;
-    else if (k == "speed_time") p.speed_time = v;
-    else if (k == "follow_lookahead") p.follow_lookahead = v;
-    else if (k == "follow") p.follow = v != 0;
-    else if (k == "goal_mode") p.goal_mode = static_cast<int>(v);
-    else if (k == "slow_in_turns") p.slow_in_turns = v != 0;
-    else if (k == "speed_percentile") p.speed_percentile = v;
-    else if (k == "turn_percentile") p.turn_percentile = v;
-    else std::abort();
-    i = j + 1;
+double SpeedProfile::travel_residual(bool standing, double cruise, double tau,
+                                     const PssParams& p) const {
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 1; i < syncs_.size(); ++i) {
+    const Seen& a = syncs_[i - 1];
+    const Seen& b = syncs_[i];
+    const double dt = b.stamp - a.stamp;
+    if ((a.v < p.driving_speed) != standing || !(dt > 0.0) || dt > kPersistenceGap) continue;
+    // a standing robot is expected to stay (its goal is where it stands or near)
+    const double expected = standing ? 0.0 : expected_travel(a.v, dt, cruise, tau);
+    const double r = (std::hypot(b.x - a.x, b.y - a.y) - expected) / dt;
+    sum += r * r;
+    ++n;
   }
-  return p;
+  return n >= p.min_samples ? sum / static_cast<double>(n) : 0.0;
 }
-}  // namespace
 
 PssPredictor::PssPredictor(const World& world, const ValueIterationPlanner& planner,
-                           PssParams params_in)
-    : RolloutPredictor(world.robot().limits, params_in.step),
+                           PssParams params)
+    : RolloutPredictor(world.robot().limits, params.step),
       world_(world),
       planner_(planner),
-      params_(dev_params(params_in)),
-      steps_per_decision_(std::max<std::int64_t>(1, std::llround(params_.dwa.period / params_.step))),
+      params_(params),
+      steps_per_decision_(std::max<std::int64_t>(1, std::llround(params.dwa.period / params.step))),
       sensors_(world),
-      window_(world.robot(), params_.dwa),
-      profile_(params_.history) {
-  assert(std::abs(steps_per_decision_ * params_.step - params_.dwa.period) < 1e-9 &&
+      window_(world.robot(), params.dwa),
+      profile_(params.history) {
+  assert(std::abs(steps_per_decision_ * params.step - params.dwa.period) < 1e-9 &&
          "the odometry step must divide the decision period");
 }
 
 PssPredictor::~PssPredictor() = default;
 
+void PssPredictor::sync(const SyncMessage& m) {
+  RolloutPredictor::sync(m);  // learns m, the members too
+  for (auto& member : ensemble_) member->resynchronise(m);
+}
+
 void PssPredictor::learn(const SyncMessage& m) {
   profile_.add(m);
-  // a new goal: was the robot standing at the old one, or driving on?
-  if (previous_ && previous_->goal && m.goal && (*previous_->goal - *m.goal).norm() > 0.5) {
-    if (std::abs(previous_->v) >= params_.driving_speed && std::abs(m.v) >= params_.driving_speed) {
-      ++waypoint_changes_;
-    } else {
-      ++stop_changes_;
-    }
+  for (auto& member : ensemble_) member->learn(m);
+}
+
+void PssPredictor::enable_spread(bool on) {
+  spread_ = on;
+  if (!on) {
+    ensemble_.clear();
+    return;
   }
-  previous_ = m;
+  if (ensemble_.empty()) build_ensemble();
+}
+
+void PssPredictor::build_ensemble() {
+  // each member: the learned parameters perturbed (seeded by its index), noisy sensors
+  for (int k = 1; k <= params_.ensemble; ++k) {
+    Rng rng(0x5eed0000ULL + static_cast<std::uint64_t>(k));
+    PssParams p = params_;
+    p.ensemble = 0;
+    p.sensor_noise = true;
+    p.steer_time *= std::exp(params_.parameter_sigma * rng.normal());
+    p.follow_lookahead *= std::exp(params_.parameter_sigma * rng.normal());
+    p.speed_percentile =
+        std::clamp(p.speed_percentile + 0.5 * params_.parameter_sigma * rng.normal(), 0.1, 0.9);
+    p.dwa.heading_weight *= std::exp(params_.parameter_sigma * rng.normal());
+    p.dwa.clearance_weight *= std::exp(params_.parameter_sigma * rng.normal());
+    auto member = std::make_unique<PssPredictor>(world_, planner_, p);
+    member->member_ = static_cast<std::uint64_t>(k);
+    member->profile_ = profile_;
+    if (synced()) member->resynchronise(*sync_);
+    ensemble_.push_back(std::move(member));
+  }
+}
+
+PredictedState PssPredictor::predict(double t) {
+  PredictedState s = RolloutPredictor::predict(t);
+  if (!spread_) return s;
+  // the members' scatter about this prediction, and what the route cannot know: how far along
+  double scatter = 0.0;
+  for (auto& member : ensemble_) {
+    const PredictedState q = member->predict(t);
+    scatter += (q.pose.x - s.pose.x) * (q.pose.x - s.pose.x) +
+               (q.pose.y - s.pose.y) * (q.pose.y - s.pose.y);
+  }
+  if (!ensemble_.empty()) scatter /= static_cast<double>(ensemble_.size());
+  const double h = std::max(0.0, s.since_sync);
+  // per axis: the radial variances halved
+  s.spread = std::sqrt(params_.spread_floor * params_.spread_floor + 0.5 * scatter +
+                       0.5 * residual_ * h * h);
+  return s;
 }
 
 void PssPredictor::begin(const SyncMessage& m) {
-  const DriveLimits& lim = limits();
-  rng_ = Rng(seed_of(m));
+  const DriveLimits& sheet = world_.robot().limits;
+  rng_ = Rng(seed_of(m, member_));
   at_goal_ = false;
   value_function_.reset();
   goal_.reset();
   heading_.reset();
   decision_ = {};
   acc_ = {};
-  dwa_limits_ = {profile_.cruise_speed(lim, params_), profile_.turn_rate(lim, params_), lim.acc_v,
+
+  // the limits: the data sheet's, widened to what the stream shows the robot doing
+  DriveLimits lim = sheet;
+  lim.v_max = std::max({sheet.v_max, profile_.top_speed(), std::abs(m.v)});
+  lim.omega_max = std::max({sheet.omega_max, profile_.top_turn_rate(), std::abs(m.omega)});
+  set_limits(lim);
+  cruise_ = std::min(profile_.cruise_speed(sheet, params_), lim.v_max);
+  dwa_limits_ = {cruise_, std::min(profile_.turn_rate(sheet, params_), lim.omega_max), lim.acc_v,
                  lim.acc_omega};
-  cruise_ = dwa_limits_.v_max;  // the learned cruise speed, before the sync's own
-  speed_time_ = params_.speed_time > 0.0 ? params_.speed_time
-                                         : profile_.speed_persistence(cruise_, 4.0, params_);
+  speed_time_ = params_.speed_time > 0.0
+                    ? params_.speed_time
+                    : profile_.speed_persistence(cruise_, kDefaultPersistence, params_);
+  residual_ = profile_.travel_residual(std::abs(m.v) < params_.driving_speed, cruise_, speed_time_,
+                                       params_);
   sync_speed_ = std::clamp(m.v, 0.0, lim.v_max);
   sync_turn_ = std::clamp(m.omega, -lim.omega_max, lim.omega_max);
-  if (params_.keep_sync_speed) {
-    if (std::abs(m.v) >= params_.driving_speed)
-      dwa_limits_.v_max = std::min(std::max(dwa_limits_.v_max, std::abs(m.v)), lim.v_max);
-    dwa_limits_.omega_max =
-        std::min(std::max(dwa_limits_.omega_max, std::abs(m.omega)), lim.omega_max);
-  }
+  // a sync driving or turning faster than the learned limits keeps its own (this leg's)
+  if (std::abs(m.v) >= params_.driving_speed)
+    dwa_limits_.v_max = std::max(dwa_limits_.v_max, sync_speed_);
+  dwa_limits_.omega_max = std::max(dwa_limits_.omega_max, std::abs(sync_turn_));
 
   // the goal, as the planner reaches it (a goal outside the grid counts as none)
   if (m.goal) {
@@ -200,52 +259,53 @@ void PssPredictor::begin(const SyncMessage& m) {
   // no goal: keep the sync's heading at the sync's speed
   if (!goal_) {
     heading_ = Eigen::Vector2d(std::cos(m.pose.theta), std::sin(m.pose.theta));
-    dwa_limits_.v_max = std::min(std::abs(m.v), lim.v_max);
+    dwa_limits_.v_max = sync_speed_;
   }
   target_ = next_target({m.pose.x, m.pose.y});
 }
 
-std::pair<double, double> PssPredictor::desired(const RobotState& s, std::int64_t k) {
-  const double t = static_cast<double>(k) * params_.step;
-  const DriveLimits& lim = limits();
-  const Eigen::Vector2d p(s.pose.x, s.pose.y);
-  // speed: the sync's, relaxing to the cruise speed; no goal: the sync's
-  double v = cruise_ + (sync_speed_ - cruise_) * std::exp(-t / speed_time_);
-  if (heading_) v = sync_speed_;
-  // the goal in sight: no faster than stopping at it allows
-  if (goal_ && !goals_are_waypoints() && target_ && (*target_ - *goal_).norm() < 0.1)
-    v = std::min(v, std::sqrt(2.0 * lim.acc_v * std::max(0.0, (p - *goal_).norm() - 0.5 * params_.goal_tolerance)));
-  // steering for the path: the arc through the pursued point, the sync's turn rate fading
-  double omega_path = 0.0;
-  double slow = 1.0;
-  if (target_) {
-    const Eigen::Vector2d rf = to_robot_frame(s.pose, *target_);
-    const double d = rf.norm();
-    const double alpha = std::atan2(rf.y(), rf.x());
-    if (d > 1e-6) {
-      const double kappa = 2.0 * std::sin(alpha) / d;
-      omega_path = std::abs(alpha) > 0.5 * std::numbers::pi
-                       ? std::copysign(dwa_limits_.omega_max, alpha)
-                       : std::clamp(std::max(v, 0.05) * kappa, -dwa_limits_.omega_max, dwa_limits_.omega_max);
-      if (params_.slow_in_turns) slow = std::max(0.0, std::cos(alpha));
-    }
-  }
-  const double w = std::exp(-t / params_.steer_time);
-  const double omega = w * sync_turn_ + (1.0 - w) * omega_path;
-  v *= w + (1.0 - w) * slow;
-  return {std::min(v, lim.v_max), omega};
-}
-
 std::optional<Eigen::Vector2d> PssPredictor::next_target(const Eigen::Vector2d& p) const {
   if (value_function_) {
-    if (auto t = planner_.target(*value_function_, p,
-                                 params_.follow ? std::optional<double>(params_.follow_lookahead)
-                                                : std::nullopt))
-      return t;
+    const auto lookahead =
+        params_.follow ? std::optional<double>(params_.follow_lookahead) : std::nullopt;
+    if (auto t = planner_.target(*value_function_, p, lookahead)) return t;
     return goal_;  // no path from here: head for the goal, the window keeps it clear
   }
   if (heading_) return p + kFarAway * *heading_;
   return std::nullopt;
+}
+
+std::pair<double, double> PssPredictor::desired(const RobotState& s, std::int64_t k) const {
+  const double t = static_cast<double>(k) * params_.step;
+  const DriveLimits& lim = limits();
+  const Eigen::Vector2d p(s.pose.x, s.pose.y);
+
+  // speed: the sync's, relaxing to the cruise speed (without a goal: the sync's); the goal in
+  // sight: no faster than stopping at it allows
+  double v =
+      heading_ ? sync_speed_ : cruise_ + (sync_speed_ - cruise_) * std::exp(-t / speed_time_);
+  if (goal_ && target_ && (*target_ - *goal_).norm() < kGoalInSight) {
+    const double to_stop = std::max(0.0, (p - *goal_).norm() - 0.5 * params_.goal_tolerance);
+    v = std::min(v, std::sqrt(2.0 * lim.acc_v * to_stop));
+  }
+
+  // steering: the sync's turn rate fading into the arc through the pursued point (turning on
+  // the spot towards a point behind), slower into turns
+  double omega_path = 0.0, slow = 1.0;
+  if (target_) {
+    const Eigen::Vector2d rf = to_robot_frame(s.pose, *target_);
+    const double d = rf.norm(), alpha = std::atan2(rf.y(), rf.x());
+    if (d > 1e-6) {
+      const double turn = dwa_limits_.omega_max;
+      omega_path = std::abs(alpha) > 0.5 * std::numbers::pi
+                       ? std::copysign(turn, alpha)
+                       : std::clamp(std::max(v, params_.driving_speed) * 2.0 * std::sin(alpha) / d,
+                                    -turn, turn);
+      if (params_.slow_in_turns) slow = std::max(0.0, std::cos(alpha));
+    }
+  }
+  const double w = std::exp(-t / params_.steer_time);
+  return {std::min(v * (w + (1.0 - w) * slow), lim.v_max), w * sync_turn_ + (1.0 - w) * omega_path};
 }
 
 Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
@@ -255,17 +315,8 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   const DriveLimits& lim = limits();
   const Eigen::Vector2d p(s.pose.x, s.pose.y);
 
-  // at the goal: a waypoint is passed, the robot driving on along its heading; at a stop it
-  // stops there and stays
-  if (goal_ && !at_goal_ && (p - *goal_).norm() <= params_.goal_tolerance) {
-    if (goals_are_waypoints()) {
-      goal_.reset();
-      value_function_.reset();
-      heading_ = Eigen::Vector2d(std::cos(s.pose.theta), std::sin(s.pose.theta));
-    } else {
-      at_goal_ = true;
-    }
-  }
+  // at the goal it stops and stays
+  if (goal_ && !at_goal_ && (p - *goal_).norm() <= params_.goal_tolerance) at_goal_ = true;
   if (at_goal_) {
     decision_ = {};
     acc_ = {std::clamp(-s.v / period, -lim.acc_v, lim.acc_v),
@@ -273,17 +324,17 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
     return acc_;
   }
 
-  // sense, re-take the planner's target, and let the dynamic window decide
+  // sense and re-take the planner's target
   sensors_.scan(s.pose, params_.sensor_noise ? &rng_ : nullptr, readings_);
   window_.set_obstacles(readings_);
   target_ = next_target(p);
+
+  // the robot's own motion bent towards the plan, within a period's accelerations, when the
+  // dynamic window admits it
   if (params_.follow) {
-    // the robot's own motion fading into following the plan, when it is safe
     auto [v, omega] = desired(s, k);
-    // no faster than the accelerations allow within a period
-    v = std::clamp(v, s.v - lim.acc_v * period, s.v + lim.acc_v * period);
+    v = std::max(0.0, std::clamp(v, s.v - lim.acc_v * period, s.v + lim.acc_v * period));
     omega = std::clamp(omega, s.omega - lim.acc_omega * period, s.omega + lim.acc_omega * period);
-    v = std::max(v, 0.0);
     if (window_.admissible(v, omega, lim.acc_v)) {
       decision_ = {};
       decision_.v = v;
@@ -293,9 +344,10 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
       return acc_;
     }
   }
+
+  // otherwise the dynamic window's choice among the admissible velocities
   DwaLimits window_limits = dwa_limits_;
-  if (goal_ && target_ && !goals_are_waypoints() &&
-      (*target_ - *goal_).norm() < 0.5 * params_.goal_tolerance) {
+  if (goal_ && target_ && (*target_ - *goal_).norm() < 0.5 * params_.goal_tolerance) {
     // the goal in sight: no faster than stopping at it allows
     window_limits.v_max =
         std::min(window_limits.v_max, std::sqrt(2.0 * lim.acc_v * (p - *goal_).norm()));

@@ -92,6 +92,10 @@ class RolloutPredictor : public Predictor {
   // called once per step, in order.
   virtual Acceleration command(const RobotState& s, std::int64_t k) = 0;
   const DriveLimits& limits() const { return limits_; }
+  // the limits the motion model clamps to, from here on (begin() may widen them)
+  void set_limits(const DriveLimits& limits) { limits_ = limits; }
+  // resynchronises with `m` without learning it (it has been learned already)
+  void resynchronise(const SyncMessage& m);
 
  private:
   void restart();

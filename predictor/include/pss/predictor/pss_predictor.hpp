@@ -1,38 +1,48 @@
 // The predictive simulation scheme (paper section 3): between sync messages the robot is
-// simulated as the RHINO system drives it. On a sync (3.5) the simulated B21 jumps to the
-// message's pose and velocities, takes its goal and gets the planner's intermediate target at
-// once (3.3); then it is stepped forward — odometry by the 3.1 scheme every `step` seconds, the
-// proximity sensors ray-traced in the 3D model (3.4) and the dynamic window deciding the
-// velocities at its rate (3.2) towards the planner's targets, re-taken as it moves — to any
-// time asked for. Within the tolerance of its goal the robot stops and stays (a real robot
-// dwells at its goal). Without a goal it keeps going along the sync's heading at the sync's
-// speed, the dynamic window slowing it before walls and steering round them.
+// simulated as it drives itself. On a sync (3.5) the simulated robot jumps to the message's pose
+// and velocities, takes its goal and gets the planner's intermediate target at once (3.3); then
+// it is stepped forward — odometry by the 3.1 scheme every `step` seconds, the proximity sensors
+// ray-traced in the 3D model (3.4), and a decision at the dynamic window's rate (3.2) towards
+// the planner's targets, re-taken as it moves — to any time asked for. Within the tolerance of
+// its goal the robot stops and stays.
 //
-// Learning from the stream: real robots drive slower and less regularly than their data
-// sheets. Each sync's |v| and |omega| are kept; the median speed of the syncs that drive (blind
-// to the time spent standing, robust against the odd spike) is the cruise speed, and a high
-// percentile of the turn rates of the syncs that move is the turn-rate limit the dynamic window
-// searches, both within the drive's limits. A sync that drives or turns faster than that keeps
-// its own speed or turn rate (the robot is cruising at it on this leg). Until the stream has
-// shown the robot driving, half the data sheet's speed is assumed.
+// The decisions: the robot's own motion, bent towards the plan. Right after a sync the robot
+// keeps what it was doing — its speed and turn rate — and hands over to following the plan
+// as the real robot does: its turn rate fades (steer_time) into the arc through the path's point
+// `follow_lookahead` metres on, and its speed relaxes to its cruise speed at the rate the stream
+// has shown (speed persistence, below), slower into turns and no faster than stopping at the
+// goal allows. That command is taken when the dynamic window admits it (the robot cannot reach
+// an obstacle of its simulated sensor readings within a period and can stop before one);
+// otherwise the dynamic window's objective G = sigma(alpha heading + beta dist + gamma vel)
+// chooses among the admissible velocities, as in the paper. Without a goal it keeps the sync's
+// heading and speed, the window slowing it before walls and steering round them.
+//
+// Learning from the stream (the last `history` syncs, so a robot rebuilt from them predicts
+// the same; nothing is tuned per robot or building): real robots drive slower, faster and less
+// regularly than their data sheets. The median |v| of the syncs that drive is the cruise speed;
+// a high percentile of |omega| of those that move is the turn-rate limit; the speed of a sync
+// relaxes to the cruise speed with the time constant that best predicts, over the pairs of
+// consecutive syncs that drive, their mean speed between them; a robot faster than its data
+// sheet (a sync shows it) is simulated at its own speed. Until the stream has shown the robot
+// driving, half the data sheet's speed is assumed.
+//
+// Uncertainty (enable_spread): an ensemble of rollouts with the paper's sensor noise and
+// specular reflections (seeded from the sync and the member: deterministic) and perturbed
+// learned parameters gives the spread of the route; what the route cannot know — how far the
+// robot really gets along it, including leaving a stop — is the stream's own residual of the
+// travelled distance between consecutive syncs against the speed model, for syncs that stand
+// and that drive apart. `spread` is the 1-sigma radius sqrt(ensemble variance + that residual).
 //
 // The rollout is on a fixed grid of steps from the sync (RolloutPredictor): forward queries
 // continue it, an earlier query restarts it, and the same syncs and time give the same state.
-// Goals: a robot either stops at each goal (a delivery) or is sent along a route whose next
-// waypoint is its goal (then the goal changes while it drives). The stream tells which: when
-// the goal of a sync differs from the one before, the robot was either standing or driving. As
-// long as standing wins, PSS stops at the goal; once driving wins, it drives through it and on
-// along its heading until the next sync brings the next waypoint.
-//
-// Sensors are ideal by default (noise only adds variance to a prediction; with sensor_noise the
-// noise is seeded from the sync's stamp and seq, so it is reproducible too).
+// Sensors are ideal in the main rollout (noise only adds variance to a prediction).
 #pragma once
 
 #include <Eigen/Core>
 #include <deque>
-#include <utility>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "pss/predictor/dynamic_window.hpp"
 #include "pss/predictor/predictor.hpp"
@@ -49,26 +59,26 @@ struct PssParams {
   double step = 0.05;           // seconds per odometry step (3.1); divides dwa.period
   DwaParams dwa;                // decisions at 4 Hz
   double goal_tolerance = 0.2;  // metres: within this of its goal the robot stops there
-  bool slow_in_turns = true;    // cruise * cos(bearing error to the target), 0 beyond 90 degrees:
-                                // slow into turns, turn in place towards a target behind
+  bool slow_in_turns = true;    // speed * cos(bearing error to the target), 0 beyond 90 degrees
   bool sensor_noise = false;    // simulate sensor noise (seeded from the sync) or ideal sensors
+  // the robot's own motion, continued from the sync and bent towards the plan
+  bool follow = true;             // false: the dynamic window's objective alone (the paper's)
+  double steer_time = 1.0;        // s: the sync's turn rate gives way to the path's this fast
+  double follow_lookahead = 1.5;  // m: the path point steered for
+  double speed_time = 0.0;        // s: the sync's speed relaxes to the cruise speed; 0: learned
   // learning from the sync stream
   double speed_percentile = 0.5;        // of |v| over the syncs that drive: the cruise speed
   double turn_percentile = 0.9;         // of |omega| over the syncs that move: the turn rate
-  bool keep_sync_speed = true;          // a sync driving or turning faster than that keeps its
-                                        // own speed or turn rate
   double driving_speed = 0.05;          // m/s: slower syncs do not tell the cruise speed
-  std::size_t min_samples = 3;          // driving syncs needed before the percentile is used
-  // the robot's own motion, continued from the sync and fading into following the plan
-  double steer_time = 1.0;          // s: the sync's turn rate gives way to the path's this fast
-  double speed_time = 0.0;  // s: the sync's speed relaxes to the cruise speed this fast (0: learned)
-  double follow_lookahead = 1.5;    // m: the path point steered for
-  bool follow = true;               // steer for the path (else the dynamic window's objective)
-  int goal_mode = 1;                // 0: every goal is a stop, 1: learned, 2: waypoints
+  std::size_t min_samples = 3;          // syncs (or pairs) needed before a statistic is used
   std::size_t history = 256;            // the most recent syncs learned from
   double default_speed_fraction = 0.5;  // of v_max, until the stream has shown driving
   double min_speed_fraction = 0.1;      // learned limits stay above these fractions of the
   double min_turn_fraction = 0.25;      // data sheet's v_max and omega_max
+  // the spread
+  int ensemble = 8;              // rollouts besides the main one
+  double parameter_sigma = 0.3;  // relative spread of the members' learned parameters
+  double spread_floor = 0.02;    // m: the localisation's own uncertainty
 };
 
 // What the sync stream tells about how the robot really drives.
@@ -76,20 +86,30 @@ class SpeedProfile {
  public:
   explicit SpeedProfile(std::size_t history = 256) : history_(history) {}
   void add(const SyncMessage& m);
+  std::size_t size() const { return syncs_.size(); }
+
   // cruise speed and turn-rate limit, within the drive's limits
   double cruise_speed(const DriveLimits& limits, const PssParams& p) const;
   double turn_rate(const DriveLimits& limits, const PssParams& p) const;
-  // How long the speed of a sync persists before the robot is back at its cruise speed: the
-  // time constant tau of v(t) = cruise + (v_sync - cruise) exp(-t / tau) that best predicts the
-  // mean speed between consecutive syncs (their distance over their time apart), over the pairs
-  // that drive at both ends; `fallback` until there are min_samples of them.
+  // the fastest |v| and |omega| of the syncs (a robot faster than its data sheet)
+  double top_speed() const;
+  double top_turn_rate() const;
+
+  // The time constant tau of v(t) = cruise + (v_sync - cruise) exp(-t / tau) that best predicts
+  // the mean speed between consecutive syncs (their distance over their time apart), over the
+  // pairs that drive at both ends; `fallback` until there are min_samples of them.
   double speed_persistence(double cruise, double fallback, const PssParams& p) const;
-  std::size_t size() const { return syncs_.size(); }
+
+  // How wrong that speed model is about the distance travelled: the mean of (residual / time
+  // apart)^2 over consecutive pairs whose first sync stands (standing) or drives; m^2/s^2.
+  double travel_residual(bool standing, double cruise, double tau, const PssParams& p) const;
 
  private:
   struct Seen {
     double stamp, x, y, v, omega;
   };
+  // the distance the speed model expects in dt from speed v0
+  static double expected_travel(double v0, double dt, double cruise, double tau);
   std::size_t history_;
   std::deque<Seen> syncs_;  // the most recent syncs
 };
@@ -102,44 +122,47 @@ class PssPredictor : public RolloutPredictor {
   ~PssPredictor() override;
 
   std::string_view name() const override { return "pss"; }
+  void sync(const SyncMessage& m) override;
+  void learn(const SyncMessage& m) override;
+  std::size_t learning_window() const override { return params_.history; }
+  void enable_spread(bool on) override;
+  PredictedState predict(double t) override;
 
   const PssParams& params() const { return params_; }
   const SpeedProfile& profile() const { return profile_; }
-  // the limits the dynamic window searches in the current rollout
+  // the limits the rollout drives with: the data sheet's, widened where the stream shows more
   const DwaLimits& dwa_limits() const { return dwa_limits_; }
+  double cruise_speed() const { return cruise_; }
+  double speed_persistence() const { return speed_time_; }
   // the planner's latest intermediate target (world frame), the last decision, and whether
   // the simulated robot has reached its goal
   const std::optional<Eigen::Vector2d>& target() const { return target_; }
   const DwaDecision& last_decision() const { return decision_; }
   bool at_goal() const { return at_goal_; }
-  // what the stream says the goals are: stops (the robot is standing when its goal changes)
-  // or waypoints of a route (it is driving when its goal changes); stops until shown otherwise
-  bool goals_are_waypoints() const {
-    return params_.goal_mode == 2 || (params_.goal_mode == 1 && waypoint_changes_ > stop_changes_);
-  }
-
-  void learn(const SyncMessage& m) override;
-  std::size_t learning_window() const override { return params_.history; }
 
  protected:
   void begin(const SyncMessage& m) override;
   Acceleration command(const RobotState& s, std::int64_t k) override;
 
  private:
-  // where the dynamic window should head from p: the planner's target, else the goal, else a
-  // point far along the sync's heading
+  // where to head from p: the planner's target, else the goal, else far along the sync's heading
   std::optional<Eigen::Vector2d> next_target(const Eigen::Vector2d& p) const;
   // the velocities the robot would command k steps after the sync, without obstacles
-  std::pair<double, double> desired(const RobotState& s, std::int64_t k);
+  std::pair<double, double> desired(const RobotState& s, std::int64_t k) const;
+  // the ensemble's members: this predictor's parameters, perturbed, with noisy sensors
+  void build_ensemble();
 
   const World& world_;
   const ValueIterationPlanner& planner_;
   PssParams params_;
+  std::uint64_t member_ = 0;  // 0: the main rollout; k: the k-th member of an ensemble
   std::int64_t steps_per_decision_;
   SensorSimulator sensors_;
   SensorReadings readings_;
   DynamicWindow window_;
   SpeedProfile profile_;
+  std::vector<std::unique_ptr<PssPredictor>> ensemble_;  // empty unless the spread is asked for
+  bool spread_ = false;
   // the rollout's state besides the robot's
   Rng rng_{0};
   std::shared_ptr<const ValueFunction> value_function_;
@@ -149,12 +172,10 @@ class PssPredictor : public RolloutPredictor {
   DwaLimits dwa_limits_;
   DwaDecision decision_;
   Acceleration acc_;
-  double sync_speed_ = 0.0, sync_turn_ = 0.0, cruise_ = 0.0, speed_time_ = 0.0;
+  double sync_speed_ = 0.0, sync_turn_ = 0.0;  // the sync's own motion, within the limits
+  double cruise_ = 0.0, speed_time_ = 0.0;     // learned, for this rollout
+  double residual_ = 0.0;                      // travel residual of this sync's kind, m^2/s^2
   bool at_goal_ = false;
-  // how the goal changed in the stream so far: while driving, or standing
-  std::size_t waypoint_changes_ = 0;
-  std::size_t stop_changes_ = 0;
-  std::optional<SyncMessage> previous_;
 };
 
 }  // namespace pss
