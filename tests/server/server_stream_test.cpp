@@ -259,9 +259,11 @@ TEST_F(StreamServerTest, AClientThatStopsReadingIsDroppedWhileOthersStreamOn) {
   EXPECT_EQ(parts.size(), 30u);
   EXPECT_LT(elapsed, 4.5);  // 2.9 s of ticks, slack for the loaded machine
 
-  // the stalled stream is dropped once its socket is full and the write timeout (10 s) passes
+  // the stalled stream is dropped once its socket buffers are full and the write timeout (10 s)
+  // passes, up to twice when a frame was half written: 17.6 s on the idle 2-core machine, up to
+  // 60 s allowed for a loaded one (or a sanitizer build) rendering its 1280 x 960 frames slowly
   double dropped_after = -1.0;
-  for (int i = 0; i < 400; ++i) {
+  for (int i = 0; i < 1200; ++i) {
     if (http_->streams().active() == 0) {
       dropped_after = std::chrono::duration<double>(Clock::now() - begin).count();
       break;

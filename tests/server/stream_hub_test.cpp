@@ -182,9 +182,13 @@ TEST(StreamHub, StopEndsWaitingStreams) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     hub.stop();
   });
+  // the grid's next tick may fall within those 100 ms (one at most: they are 5 s apart), then
+  // the stream waits for the one after and stop() wakes it
   const auto begin = Clock::now();
-  EXPECT_FALSE(s->next());
-  EXPECT_LT(since(begin), 1.0);  // woken by stop(), not the 5 s tick
+  int frames = 0;
+  while (s->next()) ++frames;
+  EXPECT_LE(frames, 1);
+  EXPECT_LT(since(begin), 1.0);  // woken by stop(), not a 5 s tick
   stopper.join();
   try {
     hub.open("r", 10.0, counting(calls));
