@@ -214,13 +214,26 @@ int main(int argc, char** argv) {
   nlohmann::ordered_json limit = nullptr;
   if (o.check_limit > 0) {
     httplib::Client c("127.0.0.1", o.port);
-    auto again = c.Get("/api/v1/robots/load-0/stream.mjpeg?width=64&height=48");
-    const bool json = again && nlohmann::json::parse(again->body, nullptr, false).contains("error");
+    // headers only: a stream that is (wrongly) opened must not keep this check waiting
+    int status = -1;
+    std::string retry_after, body;
+    c.Get(
+        "/api/v1/robots/load-0/stream.mjpeg?width=64&height=48",
+        [&](const httplib::Response& res) {
+          status = res.status;
+          retry_after = res.get_header_value("Retry-After");
+          return status != 200;
+        },
+        [&](const char* data, std::size_t size) {
+          body.append(data, size);
+          return true;
+        });
+    const bool json = nlohmann::json::parse(body, nullptr, false).contains("error");
     limit = {{"open", metric(c, "pss_streams_active")},
-             {"status", again ? again->status : -1},
-             {"retry_after", again ? again->get_header_value("Retry-After") : ""},
+             {"status", status},
+             {"retry_after", retry_after},
              {"json_error", json},
-             {"body", again ? again->body : ""}};
+             {"body", body}};
   }
 
   // the stalled client: how long until the server drops it
