@@ -43,6 +43,8 @@ constexpr double kPersistenceGap = 30.0;
 constexpr double kPersistenceCandidates[] = {0.5, 1.0,  1.5,  2.0,  3.0,  4.0,  6.0,
                                              8.0, 12.0, 16.0, 24.0, 32.0, 64.0, 1e9};
 constexpr double kDefaultPersistence = 4.0;
+// two positions of a standing robot further apart than this are a move, not jitter
+constexpr double kJitterMost = 0.3;  // m
 // the goal counts as in sight when the planner's target is this close to it
 constexpr double kGoalInSight = 0.1;  // m
 
@@ -142,6 +144,24 @@ double SpeedProfile::travel_residual(bool standing, double cruise, double tau,
   return n >= p.min_samples ? sum / static_cast<double>(n) : 0.0;
 }
 
+double SpeedProfile::position_jitter(const PssParams& p) const {
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 1; i < syncs_.size(); ++i) {
+    const Seen& a = syncs_[i - 1];
+    const Seen& b = syncs_[i];
+    if (a.v >= p.driving_speed || b.v >= p.driving_speed || b.stamp - a.stamp > kPersistenceGap)
+      continue;
+    const double d2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
+    // a robot that moved off in between is not jitter
+    if (d2 > kJitterMost * kJitterMost) continue;
+    sum += d2;
+    ++n;
+  }
+  // |a - b|^2 of two independent 2-D errors has the mean 4 sigma^2
+  return n >= p.min_samples ? std::sqrt(sum / (4.0 * static_cast<double>(n))) : 0.0;
+}
+
 PssPredictor::PssPredictor(const World& world, const ValueIterationPlanner& planner,
                            PssParams params)
     : RolloutPredictor(world.robot().limits, params.step),
@@ -211,8 +231,9 @@ PredictedState PssPredictor::predict(double t) {
   if (!ensemble_.empty()) scatter /= static_cast<double>(ensemble_.size());
   const double h = std::max(0.0, s.since_sync);
   // per axis: the radial variances halved
-  s.spread = std::sqrt(params_.spread_floor * params_.spread_floor + 0.5 * scatter +
-                       0.5 * residual_ * h * h);
+  const double floor = std::max(params_.spread_floor, jitter_);
+  s.spread = std::sqrt(floor * floor + 0.5 * scatter +
+                       0.5 * params_.residual_scale * residual_ * h * h);
   return s;
 }
 
@@ -237,6 +258,7 @@ void PssPredictor::begin(const SyncMessage& m) {
   speed_time_ = params_.speed_time > 0.0
                     ? params_.speed_time
                     : profile_.speed_persistence(cruise_, kDefaultPersistence, params_);
+  jitter_ = profile_.position_jitter(params_);
   residual_ = profile_.travel_residual(std::abs(m.v) < params_.driving_speed, cruise_, speed_time_,
                                        params_);
   sync_speed_ = std::clamp(m.v, 0.0, lim.v_max);

@@ -270,14 +270,34 @@ ReferenceRun simulate_reference_robot(const World& model, const ValueIterationPl
   run.departures.slip_v = noise_rng.normal(0.0, params.slip_sigma);
   run.departures.slip_omega = noise_rng.normal(0.0, params.slip_sigma);
 
-  const RobotDescription& robot = model.robot();
+  // its own navigation: PSS's, or drawn up to +-mismatch from it (a generator of its own, so
+  // a run without mismatch is the same as ever)
+  WorldDepartures::Navigation& nav = run.departures.navigation;
+  if (params.mismatch > 0.0) {
+    Rng mismatch_rng(seed ^ 0x6d69736d61746368ULL);
+    for (double* f : {&nav.heading_weight, &nav.clearance_weight, &nav.velocity_weight,
+                      &nav.safety_margin, &nav.clearance_horizon, &nav.cruise_speed, &nav.turn_rate,
+                      &nav.acc_v, &nav.acc_omega, &nav.lookahead})
+      *f = 1.0 + mismatch_rng.uniform(-params.mismatch, params.mismatch);
+  }
+  RobotDescription robot = model.robot();
+  robot.limits.acc_v *= nav.acc_v;
+  robot.limits.acc_omega *= nav.acc_omega;
+  DwaParams window;
+  window.heading_weight *= nav.heading_weight;
+  window.clearance_weight *= nav.clearance_weight;
+  window.velocity_weight *= nav.velocity_weight;
+  window.safety_margin *= nav.safety_margin;
+  window.clearance_horizon *= nav.clearance_horizon;
+  const double lookahead = planner.params().lookahead * nav.lookahead;
+
   SensorSimulator sensors(*truer);
-  DynamicWindow dwa(robot);
+  DynamicWindow dwa(robot, window);
   SensorReadings readings;
   std::vector<DynamicObstacle> obstacles;
-  const DwaLimits limits{std::min(params.cruise_speed, robot.limits.v_max),
-                         std::min(params.turn_rate, robot.limits.omega_max), robot.limits.acc_v,
-                         robot.limits.acc_omega};
+  const DwaLimits limits{std::min(params.cruise_speed * nav.cruise_speed, robot.limits.v_max),
+                         std::min(params.turn_rate * nav.turn_rate, robot.limits.omega_max),
+                         robot.limits.acc_v, robot.limits.acc_omega};
 
   // which goals the model's planner can reach at all, from the start or the goal before
   std::vector<int> order;
@@ -359,7 +379,7 @@ ReferenceRun simulate_reference_robot(const World& model, const ValueIterationPl
           people.obstacles(obstacles);
           sensors.scan(truth.pose, &sensor_rng, readings, obstacles);
           dwa.set_obstacles(readings);
-          const auto target = planner.target(*vf, {belief.x, belief.y});
+          const auto target = planner.target(*vf, {belief.x, belief.y}, lookahead);
           std::optional<Eigen::Vector2d> target_rf;
           if (target) target_rf = to_robot_frame(belief, *target);
           // approach the goal slowly enough to stop on it

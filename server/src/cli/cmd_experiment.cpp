@@ -102,6 +102,7 @@ int run_experiment(int argc, char** argv) {
   header["period"] = params.period;
   header["loss"] = params.loss;
   header["seed"] = params.seed;
+  header["mismatch"] = params.reference.mismatch;
   header["rate"] = params.evaluation.rate;
   nlohmann::ordered_json trailer;
   trailer["skipped_goals"] = result.unreachable_goals;
@@ -115,7 +116,7 @@ int run_experiment(int argc, char** argv) {
   std::ostringstream summary;
   summary << std::fixed << std::setprecision(2) << result.runs << " runs of the reference robot in "
           << world->name() << ", a packet every " << params.period << " s, " << params.loss * 100.0
-          << "% lost; mission " << result.length_m << " m in " << result.duration_s << " s ("
+          << "% lost, navigation mismatch " << params.reference.mismatch << "; mission " << result.length_m << " m in " << result.duration_s << " s ("
           << result.mean_speed * 100.0 << " cm/s on average).";
   if (!result.unreachable_goals.empty()) {
     summary << " Skipped goals (unreachable in the model):";

@@ -12,6 +12,9 @@ void append_reference_options(std::vector<OptionSpec>& specs) {
   specs.push_back({"furniture-shift", "M",
                    "how far furniture stands from where the model has it (default 0.2)"});
   specs.push_back({"cruise-speed", "MPS", "the robot's own cruise speed (default 0.6)"});
+  specs.push_back({"mismatch", "F",
+                   "per run, draw the robot's navigation parameters up to +-F (relative) from "
+                   "PSS's (default 0: the same navigation)"});
 }
 
 ReferenceParams reference_params(const Args& args) {
@@ -24,6 +27,8 @@ ReferenceParams reference_params(const Args& args) {
   p.furniture_shift = args.number_or("furniture-shift", p.furniture_shift);
   if (p.furniture_shift < 0.0 || p.furniture_shift > 2.0)
     throw Error("--furniture-shift must lie in [0, 2] m");
+  p.mismatch = args.number_or("mismatch", p.mismatch);
+  if (!(p.mismatch >= 0.0 && p.mismatch <= 0.9)) throw Error("--mismatch must lie in [0, 0.9]");
   p.cruise_speed = args.number_or("cruise-speed", p.cruise_speed);
   if (!(p.cruise_speed > 0.0) || p.cruise_speed > 5.0)
     throw Error("--cruise-speed must lie in (0, 5] m/s");
@@ -44,7 +49,18 @@ nlohmann::ordered_json run_summary(const ReferenceRun& run) {
             {"furniture_moved", run.departures.furniture_moved},
             {"clutter_added", run.departures.clutter_added},
             {"slip_v", run.departures.slip_v},
-            {"slip_omega", run.departures.slip_omega}}}};
+            {"slip_omega", run.departures.slip_omega},
+            {"navigation",
+             {{"heading_weight", run.departures.navigation.heading_weight},
+              {"clearance_weight", run.departures.navigation.clearance_weight},
+              {"velocity_weight", run.departures.navigation.velocity_weight},
+              {"safety_margin", run.departures.navigation.safety_margin},
+              {"clearance_horizon", run.departures.navigation.clearance_horizon},
+              {"cruise_speed", run.departures.navigation.cruise_speed},
+              {"turn_rate", run.departures.navigation.turn_rate},
+              {"acc_v", run.departures.navigation.acc_v},
+              {"acc_omega", run.departures.navigation.acc_omega},
+              {"lookahead", run.departures.navigation.lookahead}}}}}};
 }
 
 }  // namespace pss::cli

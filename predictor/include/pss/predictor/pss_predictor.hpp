@@ -78,7 +78,9 @@ struct PssParams {
   // the spread
   int ensemble = 8;              // rollouts besides the main one
   double parameter_sigma = 0.3;  // relative spread of the members' learned parameters
-  double spread_floor = 0.02;    // m: the localisation's own uncertainty
+  double spread_floor = 0.02;    // m: the least uncertainty of a reported position
+  double residual_scale = 2.0;   // of the travel residual in the spread: real errors, a
+                                 // robot that stops and goes, are heavier-tailed than Gaussian
 };
 
 // What the sync stream tells about how the robot really drives.
@@ -103,6 +105,11 @@ class SpeedProfile {
   // How wrong that speed model is about the distance travelled: the mean of (residual / time
   // apart)^2 over consecutive pairs whose first sync stands (standing) or drives; m^2/s^2.
   double travel_residual(bool standing, double cruise, double tau, const PssParams& p) const;
+
+  // The jitter of the reported position: from consecutive syncs that both stand, whose
+  // positions differ by two localisation errors, the 1-sigma error per axis (m); 0 until
+  // there are min_samples of them.
+  double position_jitter(const PssParams& p) const;
 
  private:
   struct Seen {
@@ -175,6 +182,7 @@ class PssPredictor : public RolloutPredictor {
   double sync_speed_ = 0.0, sync_turn_ = 0.0;  // the sync's own motion, within the limits
   double cruise_ = 0.0, speed_time_ = 0.0;     // learned, for this rollout
   double residual_ = 0.0;                      // travel residual of this sync's kind, m^2/s^2
+  double jitter_ = 0.0;                        // of the reported positions, m
   bool at_goal_ = false;
 };
 

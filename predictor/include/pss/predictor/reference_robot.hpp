@@ -48,6 +48,10 @@ struct ReferenceParams {
   double decision_period = 0.25;        // s (4 Hz, paper 3.2)
   double decision_jitter = 0.06;        // s, uniform +- around the period
   double goal_tolerance = 0.3;          // m
+  // navigation mismatch: per run, the robot's own navigation parameters (the window's weights,
+  // margin and horizon, speed, turn rate and acceleration limits, look-ahead) are drawn up to
+  // +-mismatch (relative) from the ones PSS replicates; 0: the same navigation code as PSS
+  double mismatch = 0.0;
   // sensing and reporting
   double localisation_sigma = 0.04;  // m, stationary error of the reported position
   double localisation_theta_sigma = deg_to_rad(1.5);  // rad
@@ -75,6 +79,12 @@ struct WorldDepartures {
   int clutter_added = 0;
   double slip_v = 0.0;  // this run's relative ground-speed error
   double slip_omega = 0.0;
+  // the navigation mismatch drawn for this run: each factor multiplies PSS's own value
+  struct Navigation {
+    double heading_weight = 1.0, clearance_weight = 1.0, velocity_weight = 1.0;
+    double safety_margin = 1.0, clearance_horizon = 1.0;
+    double cruise_speed = 1.0, turn_rate = 1.0, acc_v = 1.0, acc_omega = 1.0, lookahead = 1.0;
+  } navigation;
 };
 
 struct ReferenceRun {
