@@ -187,7 +187,6 @@ CarmenLog parse_carmen_log(std::string_view text, const std::string& name) {
     }
     ++log.skipped;
   }
-  if (!text.empty() && text.back() == '\n') --log.lines;  // the empty rest after the last line
 
   if (log.scans.empty())
     throw Error(name + ": no corrected poses (no FLASER, RLASER or ROBOTLASER1 line)");

@@ -1,9 +1,13 @@
 # tests of pss_predictor, one file per source file
 pss_add_test(predictor_tests
   SOURCES
+    carmen_log_test.cpp
     material_test.cpp
     dynamic_window_test.cpp
+    evaluation_test.cpp
+    experiment_test.cpp
     extrapolation_test.cpp
+    log_import_test.cpp
     mesh_test.cpp
     mission_test.cpp
     motion_model_test.cpp
@@ -18,5 +22,5 @@ pss_add_test(predictor_tests
     sensors_test.cpp
     sync_message_test.cpp
     world_test.cpp
-  LIBS pss::predictor PNG::PNG
+  LIBS pss::predictor PNG::PNG ZLIB::ZLIB
 )

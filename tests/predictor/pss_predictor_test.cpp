@@ -197,5 +197,111 @@ TEST(PssPredictor, OnTheOfficeReachesAnOfficeThroughItsDoor) {
   EXPECT_TRUE(p.at_goal());
 }
 
+// a long stream: a robot shuttling along the box room between two goals, its speed varying,
+// standing at each end for a while; a sync a second
+std::vector<SyncMessage> shuttle(std::size_t count) {
+  std::vector<SyncMessage> out;
+  Rng rng(11);
+  double x = 1.0, dir = 1.0, wait = 0.0;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double v = wait > 0.0 ? 0.0 : 0.25 + 0.1 * rng.uniform();
+    const Eigen::Vector2d goal(dir > 0 ? 7.0 : 1.0, 2.0);
+    SyncMessage m = sync_at(static_cast<double>(i), {x, 2.0, dir > 0 ? 0.0 : 3.14159}, v, 0.0, goal);
+    m.seq = i;
+    out.push_back(m);
+    if (wait > 0.0) {
+      wait -= 1.0;
+      continue;
+    }
+    x += dir * v;
+    if ((dir > 0 && x >= 7.0) || (dir < 0 && x <= 1.0)) {
+      x = std::clamp(x, 1.0, 7.0);
+      dir = -dir;
+      wait = 3.0;
+    }
+  }
+  return out;
+}
+
+TEST(PssPredictor, ARebuiltPredictorPredictsExactlyWhatTheOriginalDid) {
+  const auto world = test::box_room(8.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  const auto stream = shuttle(700);  // far more than the learning window
+  for (bool spread : {false, true}) {
+    // the original: every sync as it arrived
+    PssPredictor original(*world, planner);
+    original.enable_spread(spread);
+    for (const auto& m : stream) original.sync(m);
+    // rebuilt from the last learning_window() syncs: learned, the newest synced
+    PssPredictor rebuilt(*world, planner);
+    rebuilt.enable_spread(spread);
+    const std::size_t window = rebuilt.learning_window();
+    ASSERT_LT(window, stream.size());
+    for (std::size_t i = stream.size() - window; i + 1 < stream.size(); ++i) rebuilt.learn(stream[i]);
+    rebuilt.sync(stream.back());
+    EXPECT_EQ(rebuilt.cruise_speed(), original.cruise_speed());
+    EXPECT_EQ(rebuilt.speed_persistence(), original.speed_persistence());
+    for (double dt : {0.0, 0.7, 3.0, 9.5, 20.0}) {
+      const double t = stream.back().stamp + dt;
+      const PredictedState a = original.predict(t), b = rebuilt.predict(t);
+      EXPECT_EQ(a.pose.x, b.pose.x) << dt;
+      EXPECT_EQ(a.pose.y, b.pose.y) << dt;
+      EXPECT_EQ(a.v, b.v) << dt;
+      EXPECT_EQ(a.spread.has_value(), spread);
+      if (spread) EXPECT_EQ(*a.spread, *b.spread) << dt;
+    }
+  }
+}
+
+TEST(PssPredictor, LearnsHowLongTheSyncsSpeedPersists) {
+  const auto world = test::box_room(40.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  const Eigen::Vector2d goal(39.0, 2.0);
+  // a robot whose reported speed is noise about 0.3 m/s: between syncs 6 s apart it always
+  // covers 1.8 m, whatever the sync said
+  PssPredictor noisy(*world, planner);
+  Rng rng(5);
+  for (int i = 0; i < 6; ++i)
+    noisy.sync(sync_at(6.0 * i, {1.0 + 1.8 * i, 2.0, 0.0}, 0.3 + 0.2 * (rng.uniform() - 0.5), 0.0, goal));
+  EXPECT_LE(noisy.speed_persistence(), 1.0);
+  // a robot that keeps what it reports: speeds from 0.2 to 0.4, distances to match
+  PssPredictor steady(*world, planner);
+  double x = 1.0;
+  for (int i = 0; i < 6; ++i) {
+    const double v = 0.2 + 0.04 * i;
+    steady.sync(sync_at(6.0 * i, {x, 2.0, 0.0}, v, 0.0, goal));
+    x += 6.0 * v;
+  }
+  EXPECT_GE(steady.speed_persistence(), 16.0);
+}
+
+TEST(PssPredictor, TheSpreadGrowsWithTheGapAndCostsNothingWhenNotAsked) {
+  const auto world = test::box_room(8.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  const auto stream = shuttle(120);
+  PssPredictor plain(*world, planner), spread(*world, planner), again(*world, planner);
+  spread.enable_spread(true);
+  again.enable_spread(true);
+  for (const auto& m : stream) {
+    plain.sync(m);
+    spread.sync(m);
+    again.sync(m);
+  }
+  double last = 0.0;
+  for (double dt : {0.0, 1.0, 3.0, 6.0, 12.0}) {
+    const double t = stream.back().stamp + dt;
+    const PredictedState s = spread.predict(t);
+    ASSERT_TRUE(s.spread.has_value());
+    EXPECT_GE(*s.spread, last) << dt;
+    EXPECT_GE(*s.spread, spread.params().spread_floor);
+    last = *s.spread;
+    EXPECT_EQ(*again.predict(t).spread, *s.spread);  // seeded: deterministic
+    // the ensemble leaves the main rollout as it is
+    EXPECT_EQ(plain.predict(t).pose.x, s.pose.x);
+    EXPECT_FALSE(plain.predict(t).spread.has_value());
+  }
+  EXPECT_GT(last, 0.1);  // a robot that stops and goes: metres of doubt after 12 s
+}
+
 }  // namespace
 }  // namespace pss
