@@ -20,6 +20,7 @@ constexpr int kDistanceBins = 16;
 constexpr double kDistanceBin = 0.5;
 constexpr double kPooledFrom = 6.0;  // s: the pooled comparison covers gaps from here to 20 s
 constexpr int kBootstrap = 2000;     // resamples of the pooled ratio's interval
+constexpr double kSnap = 1e-3;       // s: a query this close to a truth sample is at it
 
 // The samples of one bin grouped by gap: the sum and count per gap, in the order gaps come
 // (the samples of one gap are contiguous within a bin: time and distance only grow in a gap).
@@ -116,8 +117,12 @@ RunScore predict_run(const World& world, const ValueIterationPlanner& planner,
   std::optional<double> newest;
   std::size_t gap_id = 0;
   double driven_at_sync = 0.0;
+  std::size_t near = 0;  // the truth sample at or after the last query
   for (std::size_t q = 0; q < queries; ++q) {
-    const double t = t0 + static_cast<double>(q) / params.rate;
+    // the grid time, or the truth's own sample time when one is within a millisecond of it
+    double t = t0 + static_cast<double>(q) / params.rate;
+    while (near + 1 < run.truth.size() && run.truth[near].t < t - kSnap) ++near;
+    if (std::abs(run.truth[near].t - t) <= kSnap) t = run.truth[near].t;
     // the packets that have arrived by t; only a newer one resynchronises (state-less sync)
     while (next < run.syncs.size() && run.syncs[next].stamp <= t) {
       const SyncMessage& m = run.syncs[next++];

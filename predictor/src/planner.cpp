@@ -601,9 +601,8 @@ ValueIterationPlanner::Plan ValueIterationPlanner::plan(const ValueFunction& vf,
   return plan;
 }
 
-std::optional<Eigen::Vector2d> ValueIterationPlanner::target(const ValueFunction& vf,
-                                                             const Eigen::Vector2d& from,
-                                                             std::optional<double> lookahead) const {
+std::optional<Eigen::Vector2d> ValueIterationPlanner::target(
+    const ValueFunction& vf, const Eigen::Vector2d& from, std::optional<double> lookahead) const {
   const double reach = lookahead.value_or(params_.lookahead);
   const detail::PlannerMap& m = *map_;
   const auto start = m.start_cell(from);

@@ -232,8 +232,8 @@ PredictedState PssPredictor::predict(double t) {
   const double h = std::max(0.0, s.since_sync);
   // per axis: the radial variances halved
   const double floor = std::max(params_.spread_floor, jitter_);
-  s.spread = std::sqrt(floor * floor + 0.5 * scatter +
-                       0.5 * params_.residual_scale * residual_ * h * h);
+  s.spread =
+      std::sqrt(floor * floor + 0.5 * scatter + 0.5 * params_.residual_scale * residual_ * h * h);
   return s;
 }
 

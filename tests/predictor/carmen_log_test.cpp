@@ -19,7 +19,8 @@ namespace {
 std::string flaser(double x, double y, double theta, double t, int n = 3, double range = 2.0) {
   std::string line = "FLASER " + std::to_string(n);
   for (int i = 0; i < n; ++i) line += " " + std::to_string(range);
-  const std::string pose = " " + std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(theta);
+  const std::string pose =
+      " " + std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(theta);
   return line + pose + pose + " " + std::to_string(t) + " host " + std::to_string(t) + "\n";
 }
 
@@ -39,9 +40,10 @@ std::string expect_error(const std::string& text) {
 }
 
 TEST(CarmenLog, ReadsLasersOdometryAndParameters) {
-  const std::string text = "# a comment\nPARAM robot_frontlaser_offset 0.1 host 0\n" + odom(0, 0, 0, 0.5) +
-                           flaser(1.0, 2.0, 0.5, 1.0) + "NEFF 12\n" + odom(1.0, 2.0, 0.5, 0.0) +
-                           odom(1.2, 2.1, 0.5, 1.5) + flaser(1.5, 2.2, 0.6, 2.0);
+  const std::string text = "# a comment\nPARAM robot_frontlaser_offset 0.1 host 0\n" +
+                           odom(0, 0, 0, 0.5) + flaser(1.0, 2.0, 0.5, 1.0) + "NEFF 12\n" +
+                           odom(1.0, 2.0, 0.5, 0.0) + odom(1.2, 2.1, 0.5, 1.5) +
+                           flaser(1.5, 2.2, 0.6, 2.0);
   const CarmenLog log = parse_carmen_log(text, "log");
   EXPECT_EQ(log.lines, 8u);
   EXPECT_EQ(log.skipped, 3u);  // the comment, PARAM and NEFF
@@ -73,8 +75,9 @@ TEST(CarmenLog, ReadsRobotLaser1AndRearLasers) {
   const std::string robotlaser =
       "ROBOTLASER1 0 -0.785398 1.570796 0.785398 8.0 0.01 0 2 1.5 2.5 0 "
       "3.1 4.1 0.2 3.0 4.0 0.2 0.3 0.0 0.5 0.5 0.0 12.5 host 12.5\n";
-  const CarmenLog log =
-      parse_carmen_log(robotlaser + "PARAM robot_rearlaser_offset 0.2\n" + "RLASER 1 3.0 5 6 0.0 5 6 0.0 13.0 host 13.0\n", "log");
+  const CarmenLog log = parse_carmen_log(robotlaser + "PARAM robot_rearlaser_offset 0.2\n" +
+                                             "RLASER 1 3.0 5 6 0.0 5 6 0.0 13.0 host 13.0\n",
+                                         "log");
   ASSERT_EQ(log.scans.size(), 2u);
   EXPECT_DOUBLE_EQ(log.scans[0].t, 12.5);
   EXPECT_DOUBLE_EQ(log.scans[0].pose.x, 3.0);
@@ -120,7 +123,8 @@ TEST(CarmenLog, SpreadsBurstyOdometryEvenlyBetweenLasers) {
   EXPECT_DOUBLE_EQ(log.odometry[3].t, 11.5);
   EXPECT_DOUBLE_EQ(log.odometry[4].t, 12.0);
   // raw odometry that does not end on the laser's stamp: spread inside the interval
-  text = flaser(0, 0, 0, 10.0) + odom(5, 5, 0, 10.9) + odom(5.1, 5, 0, 10.95) + flaser(1, 0, 0, 13.0);
+  text =
+      flaser(0, 0, 0, 10.0) + odom(5, 5, 0, 10.9) + odom(5.1, 5, 0, 10.95) + flaser(1, 0, 0, 13.0);
   log = parse_carmen_log(text, "log");
   spread_odometry_stamps(log);
   EXPECT_DOUBLE_EQ(log.odometry[0].t, 11.0);
@@ -147,8 +151,8 @@ class CarmenFile : public ::testing::Test {
     deflateEnd(&z);
     return out;
   }
-  std::string text_ = flaser(0, 0, 0, 1.0) + odom(0, 0, 0, 0.0) + odom(0.5, 0, 0, 2.0) +
-                      flaser(0.5, 0, 0, 2.0);
+  std::string text_ =
+      flaser(0, 0, 0, 1.0) + odom(0, 0, 0, 0.0) + odom(0.5, 0, 0, 2.0) + flaser(0.5, 0, 0, 2.0);
 };
 
 TEST_F(CarmenFile, ReadsPlainAndGzippedLogsAlike) {

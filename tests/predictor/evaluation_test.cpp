@@ -105,7 +105,8 @@ TEST(EvaluateRuns, PredictsAtTheRateFromTheFirstPacketThatArrived) {
   const ValueIterationPlanner planner(*world);
   // the robot drives along y = 2 at 0.5 m/s; packets at 1 s and 5 s, one older one after them
   EvaluationRun run;
-  for (int i = 0; i <= 100; ++i) run.truth.push_back({0.1 * i, {1.0 + 0.05 * i, 2.0, 0.0}, 0.5, 0.0});
+  for (int i = 0; i <= 100; ++i)
+    run.truth.push_back({0.1 * i, {1.0 + 0.05 * i, 2.0, 0.0}, 0.5, 0.0});
   for (double stamp : {1.0, 5.0, 3.0}) {
     SyncMessage m;
     m.stamp = stamp;
@@ -135,7 +136,7 @@ TEST(TruthLog, InterpolatesBetweenSamples) {
   EXPECT_DOUBLE_EQ(mid.pose.x, 0.5);
   EXPECT_DOUBLE_EQ(mid.pose.y, 1.0);
   EXPECT_NEAR(std::abs(mid.pose.theta), 3.14159, 1e-5);  // across the +-pi seam, the short way
-  EXPECT_DOUBLE_EQ(truth_at(truth, 5.0).pose.x, 1.0);   // clamped
+  EXPECT_DOUBLE_EQ(truth_at(truth, 5.0).pose.x, 1.0);    // clamped
 }
 
 }  // namespace

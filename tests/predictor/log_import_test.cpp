@@ -48,7 +48,8 @@ TEST(DenseTrajectory, PassesThroughEveryCorrectedPoseWithTheDriftRemoved) {
 TEST(DenseTrajectory, ARebasedOdometryShapesTheIntervalsAfterIt) {
   // the odometry restarts at every corrected pose (as the corrected logs write it) and turns
   // left by a quarter circle between them; the truth follows the turn
-  std::vector<TimedPose> corrected = {{0.0, {0.0, 0.0, 0.0}}, {4.0, {2.0, 2.0, 0.5 * std::numbers::pi}}};
+  std::vector<TimedPose> corrected = {{0.0, {0.0, 0.0, 0.0}},
+                                      {4.0, {2.0, 2.0, 0.5 * std::numbers::pi}}};
   std::vector<OdometryPose> odometry;
   odometry.push_back({0.0, {0.0, 0.0, 0.0}, true});
   for (int i = 1; i <= 40; ++i) {
@@ -85,7 +86,8 @@ TEST(ScanMap, MarksWallsClearsFreeSpaceAndKeepsThePathFree) {
   s.angle_step = 2.0 * std::numbers::pi / n;
   for (int i = 0; i < n; ++i) {
     const double a = s.start_angle + i * s.angle_step;
-    s.ranges.push_back(static_cast<float>(2.0 / std::max(std::abs(std::cos(a)), std::abs(std::sin(a)))));
+    s.ranges.push_back(
+        static_cast<float>(2.0 / std::max(std::abs(std::cos(a)), std::abs(std::sin(a)))));
   }
   scans.push_back(s);
   const std::vector<TruthSample> path = {{0.0, {0.0, 0.0, 0.0}, 0.0, 0.0}};
@@ -116,9 +118,9 @@ TEST(GoalOracle, TheNextStopOrThePathAheadMetresOn) {
   GoalParams p;
   p.ahead = 8.0;
   const GoalOracle goals(truth, p);
-  EXPECT_EQ(goals.stops(), 2u);  // the stand and the end
-  EXPECT_NEAR(goals.goal_at(0.0).x(), 8.0, 1e-9);  // the stop at 10 m is farther than 8 m
-  EXPECT_NEAR(goals.goal_at(5.0).x(), 10.0, 1e-9);  // now it is the next stop
+  EXPECT_EQ(goals.stops(), 2u);                      // the stand and the end
+  EXPECT_NEAR(goals.goal_at(0.0).x(), 8.0, 1e-9);    // the stop at 10 m is farther than 8 m
+  EXPECT_NEAR(goals.goal_at(5.0).x(), 10.0, 1e-9);   // now it is the next stop
   EXPECT_NEAR(goals.goal_at(12.0).x(), 10.0, 1e-9);  // standing at it
   EXPECT_NEAR(goals.goal_at(16.0).x(), 19.0, 1e-9);  // 8 m on from 11 m
   EXPECT_NEAR(goals.goal_at(29.0).x(), 25.0, 1e-9);  // the end of the log

@@ -206,7 +206,8 @@ std::vector<SyncMessage> shuttle(std::size_t count) {
   for (std::size_t i = 0; i < count; ++i) {
     const double v = wait > 0.0 ? 0.0 : 0.25 + 0.1 * rng.uniform();
     const Eigen::Vector2d goal(dir > 0 ? 7.0 : 1.0, 2.0);
-    SyncMessage m = sync_at(static_cast<double>(i), {x, 2.0, dir > 0 ? 0.0 : 3.14159}, v, 0.0, goal);
+    SyncMessage m =
+        sync_at(static_cast<double>(i), {x, 2.0, dir > 0 ? 0.0 : 3.14159}, v, 0.0, goal);
     m.seq = i;
     out.push_back(m);
     if (wait > 0.0) {
@@ -237,7 +238,8 @@ TEST(PssPredictor, ARebuiltPredictorPredictsExactlyWhatTheOriginalDid) {
     rebuilt.enable_spread(spread);
     const std::size_t window = rebuilt.learning_window();
     ASSERT_LT(window, stream.size());
-    for (std::size_t i = stream.size() - window; i + 1 < stream.size(); ++i) rebuilt.learn(stream[i]);
+    for (std::size_t i = stream.size() - window; i + 1 < stream.size(); ++i)
+      rebuilt.learn(stream[i]);
     rebuilt.sync(stream.back());
     EXPECT_EQ(rebuilt.cruise_speed(), original.cruise_speed());
     EXPECT_EQ(rebuilt.speed_persistence(), original.speed_persistence());
@@ -262,7 +264,8 @@ TEST(PssPredictor, LearnsHowLongTheSyncsSpeedPersists) {
   PssPredictor noisy(*world, planner);
   Rng rng(5);
   for (int i = 0; i < 6; ++i)
-    noisy.sync(sync_at(6.0 * i, {1.0 + 1.8 * i, 2.0, 0.0}, 0.3 + 0.2 * (rng.uniform() - 0.5), 0.0, goal));
+    noisy.sync(
+        sync_at(6.0 * i, {1.0 + 1.8 * i, 2.0, 0.0}, 0.3 + 0.2 * (rng.uniform() - 0.5), 0.0, goal));
   EXPECT_LE(noisy.speed_persistence(), 1.0);
   // a robot that keeps what it reports: speeds from 0.2 to 0.4, distances to match
   PssPredictor steady(*world, planner);

@@ -7,6 +7,7 @@ pss_add_test(cli_tests
     predict_cli_test.cpp
     render_cli_test.cpp
     frames_cli_test.cpp
+    import_cli_test.cpp
   LIBS pss_cli nlohmann_json::nlohmann_json
 )
 target_compile_definitions(cli_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")

@@ -87,7 +87,7 @@ TEST(CliExperiment, WritesResultsThatTheRunFilesReproduce) {
       }
     }
     for (int b = 0; b < 20; ++b) {
-      EXPECT_EQ(p["by_gap"][b]["n"].get<std::size_t>(), n[b]) << name << " bin " << b;
+      EXPECT_EQ(p["by_gap"][b]["samples"].get<std::size_t>(), n[b]) << name << " bin " << b;
       // the same sums in another order: rounding only
       if (n[b] > 0) {
         EXPECT_NEAR(p["by_gap"][b]["mean"].get<double>(), sum[b] / n[b], 1e-9)

@@ -116,8 +116,9 @@ int run_experiment(int argc, char** argv) {
   std::ostringstream summary;
   summary << std::fixed << std::setprecision(2) << result.runs << " runs of the reference robot in "
           << world->name() << ", a packet every " << params.period << " s, " << params.loss * 100.0
-          << "% lost, navigation mismatch " << params.reference.mismatch << "; mission " << result.length_m << " m in " << result.duration_s << " s ("
-          << result.mean_speed * 100.0 << " cm/s on average).";
+          << "% lost, navigation mismatch " << params.reference.mismatch << "; mission "
+          << result.length_m << " m in " << result.duration_s << " s (" << result.mean_speed * 100.0
+          << " cm/s on average).";
   if (!result.unreachable_goals.empty()) {
     summary << " Skipped goals (unreachable in the model):";
     for (int g : result.unreachable_goals) summary << " " << g + 1;

@@ -94,11 +94,20 @@ int import_carmen(int argc, char** argv) {
     resets += o.reset ? 1 : 0;
   }
 
-  // the truth, the streams (which check the log is long enough), the map
-  const DenseTrajectory trajectory(std::move(corrected), std::move(odometry));
+  // the truth, the streams (which check the log is long enough), the map; what is wrong with
+  // the log names it
+  auto of_log = [&](auto&& make) {
+    try {
+      return make();
+    } catch (const Error& e) {
+      throw Error(log_path.string() + ": " + e.what());
+    }
+  };
+  const DenseTrajectory trajectory =
+      of_log([&] { return DenseTrajectory(std::move(corrected), std::move(odometry)); });
   const std::vector<TruthSample> truth = trajectory.sample(kTruthRate);
-  const auto streams = make_sync_streams(trajectory, truth, params);
-  const ScanMap map = build_scan_map(scans, truth);
+  const auto streams = of_log([&] { return make_sync_streams(trajectory, truth, params); });
+  const ScanMap map = of_log([&] { return build_scan_map(scans, truth); });
 
   std::error_code ec;
   fs::create_directories(out, ec);
