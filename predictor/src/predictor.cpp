@@ -1,6 +1,7 @@
 #include "pss/predictor/predictor.hpp"
 
 #include <cassert>
+#include <cmath>
 #include <string>
 
 #include "pss/predictor/extrapolation.hpp"
@@ -8,13 +9,23 @@
 
 namespace pss {
 
+namespace {
+
+// velocities decaying towards a standstill reach denormal values (1e-300 m/s): they are 0
+double flushed(double v) {
+  constexpr double kStill = 1e-12;
+  return std::abs(v) < kStill ? 0.0 : v;
+}
+
+}  // namespace
+
 nlohmann::ordered_json prediction_json(const PredictedState& s, std::string_view predictor) {
   nlohmann::ordered_json j = {{"t", s.t},
                               {"x", s.pose.x},
                               {"y", s.pose.y},
                               {"theta", s.pose.theta},
-                              {"v", s.v},
-                              {"omega", s.omega},
+                              {"v", flushed(s.v)},
+                              {"omega", flushed(s.omega)},
                               {"since_sync", s.since_sync},
                               {"predictor", std::string(predictor)}};
   if (s.spread) j["spread"] = *s.spread;

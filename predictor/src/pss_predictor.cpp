@@ -141,7 +141,8 @@ double SpeedProfile::travel_residual(bool standing, double cruise, double tau,
     sum += r * r;
     ++n;
   }
-  return n >= p.min_samples ? sum / static_cast<double>(n) : 0.0;
+  // until the stream has shown enough: half the cruise speed of doubt
+  return n >= p.min_samples ? sum / static_cast<double>(n) : 0.25 * cruise * cruise;
 }
 
 double SpeedProfile::position_jitter(const PssParams& p) const {

@@ -111,6 +111,9 @@ int run_predict(int argc, char** argv) {
       {"robot", "R", "the robot whose syncs to replay (needed when the log has several)"},
       {"skip-invalid", "",
        "skip malformed lines of the log (counted on stderr) instead of failing"},
+      {"spread", "",
+       "add \"spread\" to every line: the 1-sigma radius (m) of where the robot may be "
+       "(pss only; an ensemble of rollouts)"},
   };
   prepend_world_options(specs);
   const Args args(specs, argc, argv);
@@ -118,7 +121,7 @@ int run_predict(int argc, char** argv) {
     std::cout << usage(
         "predict",
         "--world W --syncs S.jsonl --times T [--predictor pss|extrapolation|pursuit] [--robot R] "
-        "[--skip-invalid]",
+        "[--skip-invalid] [--spread]",
         "Replays a sync log and prints one JSON line per query time, in the order given:\n"
         "  {\"t\",\"x\",\"y\",\"theta\",\"v\",\"omega\",\"since_sync\",\"predictor\"}\n"
         "A query at t uses only the syncs stamped <= t, as a viewer would have them; a time\n"
@@ -149,6 +152,10 @@ int run_predict(int argc, char** argv) {
   const auto world = load_world(args);
   const ValueIterationPlanner planner(*world);
   const auto predictor = make_predictor(kind, *world, planner);
+  if (args.flag("spread")) {
+    if (kind != "pss") throw Error("--spread: only pss has a spread, not " + kind);
+    predictor->enable_spread(true);
+  }
 
   // answer in time order (forward queries continue the rollout), print in the order given
   std::vector<std::size_t> order(times.size());

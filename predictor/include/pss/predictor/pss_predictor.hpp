@@ -103,7 +103,8 @@ class SpeedProfile {
   double speed_persistence(double cruise, double fallback, const PssParams& p) const;
 
   // How wrong that speed model is about the distance travelled: the mean of (residual / time
-  // apart)^2 over consecutive pairs whose first sync stands (standing) or drives; m^2/s^2.
+  // apart)^2 over consecutive pairs whose first sync stands (standing) or drives, m^2/s^2;
+  // (cruise / 2)^2 until there are min_samples of them.
   double travel_residual(bool standing, double cruise, double tau, const PssParams& p) const;
 
   // The jitter of the reported position: from consecutive syncs that both stand, whose

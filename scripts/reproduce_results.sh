@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Reproduces the accuracy tables of the README and docs/accuracy.md: every CARMEN log of
+# ../shared/data/carmen imported and evaluated (6 runs, a packet every 6 s, a quarter lost, goals
+# the next stop or the path 8 m on), and the office and institute experiments (20 runs, a packet
+# every 6 s, a fifth lost) without and with a navigation mismatch of 0.2; PSS, extrapolation and
+# planner pursuit, PSS with its spread. Writes everything under OUT (default out/results) and
+# copies the tables and plots into docs/. Takes about an hour on 2 cores.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+out=${1:-$root/out/results}
+pss=${PSS_BINARY:-$root/build/server/pss}
+carmen=${PSS_SHARED_DIR:-$root/../shared}/data/carmen
+python=/usr/bin/python3
+[[ -x $python ]] || python=python3
+[[ -x $pss ]] || "$root/scripts/build.sh"
+mkdir -p "$out"
+predictors=(--predictors pss,extrapolation,pursuit --spread)
+
+tables=()
+for log in "$carmen"/*-corrected.log.gz; do
+  name=$(basename "$log" -corrected.log.gz)
+  echo "== $name" >&2
+  rm -rf "$out/$name"
+  "$pss" import carmen "$log" --out "$out/$name" --runs 6 --period 6 --loss 0.25 --seed 1 --ahead 8 >/dev/null
+  "$pss" evaluate --world "$out/$name/map.yaml" --runs "$out/$name" "${predictors[@]}" >/dev/null
+  tables+=("$name=$out/$name")
+done
+for case in office:office-delivery institute:institute-rounds; do
+  world=${case%%:*} mission=${case#*:}
+  for mismatch in 0 0.2; do
+    echo "== $world, mismatch $mismatch" >&2
+    dir="$out/$world-mismatch-$mismatch"
+    rm -rf "$dir"
+    "$pss" experiment --world "$root/models/$world/world.json" \
+      --mission "$root/samples/missions/$mission.json" --runs 20 --period 6 --loss 0.2 --seed 1 \
+      --mismatch "$mismatch" "${predictors[@]}" --out "$dir" >/dev/null
+    tables+=("$world (mismatch $mismatch)=$dir")
+  done
+done
+
+# docs/: the summary, and each folder's tables and gap plot
+{
+  echo "# Accuracy of PSS on real robots and synthetic buildings"
+  echo
+  echo "Made by \`scripts/reproduce_results.sh\` from the code as committed. Every folder's full"
+  echo "tables (by gap and by distance, the paired differences, the spread's calibration) are in"
+  echo "\`docs/results/<name>/results.md\`."
+  echo
+  "$python" "$root/samples/experiment/summarize_results.py" "${tables[@]}"
+} >"$root/docs/accuracy.md"
+for entry in "${tables[@]}"; do
+  dir=${entry#*=}
+  name=$(basename "$dir")
+  mkdir -p "$root/docs/results/$name"
+  cp "$dir/results.md" "$root/docs/results/$name/"
+  [[ -f $dir/displacement_by_gap.png ]] && cp "$dir/displacement_by_gap.png" "$root/docs/results/$name/"
+done
+echo "docs/accuracy.md and docs/results/ written" >&2
