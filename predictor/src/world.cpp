@@ -124,12 +124,28 @@ RobotDescription robot_for(const std::filesystem::path& asked, const std::filesy
   return load_robot(!asked.empty() ? asked : !own.empty() ? own : default_robot_path());
 }
 
+std::unique_ptr<World> load_ros_world(const std::filesystem::path& path,
+                                      const std::filesystem::path& robot_model);
+
+// the manifest's named cameras and start pose, into `world`
+void add_cameras_and_start(World& world, const nlohmann::json& j, const std::string& where);
+
 std::unique_ptr<World> load_manifest(const std::filesystem::path& path,
                                      const std::filesystem::path& robot_model) {
   const std::string where = path.string();
   const nlohmann::json j = read_json_file(path);
   if (!j.is_object()) throw Error(where + ": a world manifest must be a JSON object");
   const auto dir = path.parent_path();
+  const std::filesystem::path own_robot = j.contains("robot") ? dir / json_string(j, "robot", where) : "";
+
+  // a ROS map instead of a mesh: its walls, with the manifest's robot, cameras and start
+  if (j.contains("map")) {
+    if (j.contains("mesh")) throw Error(where + ": give 'mesh' or 'map', not both");
+    auto world = load_ros_world(dir / json_string(j, "map", where),
+                                !robot_model.empty() ? robot_model : own_robot);
+    add_cameras_and_start(*world, j, where);
+    return world;
+  }
 
   // mesh, with its up axis and scale
   const std::string up = j.contains("up") ? json_string(j, "up", where) : "z";
@@ -166,8 +182,7 @@ std::unique_ptr<World> load_manifest(const std::filesystem::path& path,
   }
 
   // robot
-  RobotDescription robot =
-      robot_for(robot_model, j.contains("robot") ? dir / json_string(j, "robot", where) : "");
+  RobotDescription robot = robot_for(robot_model, own_robot);
 
   // grid projection
   GridSpec grid;
@@ -187,6 +202,11 @@ std::unique_ptr<World> load_manifest(const std::filesystem::path& path,
   auto world = std::make_unique<World>(name, std::move(loaded.mesh), std::move(materials),
                                        std::move(robot), grid);
 
+  add_cameras_and_start(*world, j, where);
+  return world;
+}
+
+void add_cameras_and_start(World& world, const nlohmann::json& j, const std::string& where) {
   // named cameras
   if (j.contains("cameras")) {
     if (!j.at("cameras").is_object()) throw Error(where + ": 'cameras' must be an object");
@@ -207,7 +227,7 @@ std::unique_ptr<World> load_manifest(const std::filesystem::path& path,
         throw Error(cw + ": 'look_at' equals 'position'");
       cameras.push_back(cam);
     }
-    world->set_cameras(std::move(cameras));
+    world.set_cameras(std::move(cameras));
   }
 
   // start pose
@@ -217,10 +237,9 @@ std::unique_ptr<World> load_manifest(const std::filesystem::path& path,
     if (!sj.is_object()) throw Error(sw + " must be an object");
     const Pose2 start{json_number(sj, "x", sw), json_number(sj, "y", sw),
                       json_number(sj, "theta", sw)};
-    if (auto problem = world->pose_problem(start)) throw Error(sw + ": " + *problem);
-    world->set_start(start);
+    if (auto problem = world.pose_problem(start)) throw Error(sw + ": " + *problem);
+    world.set_start(start);
   }
-  return world;
 }
 
 std::unique_ptr<World> load_ros_world(const std::filesystem::path& path,

@@ -163,5 +163,42 @@ TEST(World, OfficeWallsAreSolidInTheGrid) {
   EXPECT_FALSE(world->pose_problem({3.0, 0.0, 0.0}).has_value());
 }
 
+TEST(World, AManifestMayNameAMapAndItsRobot) {
+  // a 4 m x 2 m ROS map with a wall across its middle, named by a manifest with its own robot,
+  // a camera and a start pose
+  const auto dir = test::output_dir() / "map_manifest";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream pgm(dir / "map.pgm", std::ios::binary);
+    pgm << "P5\n40 20\n255\n";
+    for (int r = 0; r < 20; ++r)
+      for (int c = 0; c < 40; ++c) pgm.put(static_cast<char>(c == 20 && r > 4 ? 0 : 254));
+    std::ofstream(dir / "map.yaml") << "image: map.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\n"
+                                       "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+    std::ifstream in(test::models_dir() / "b21" / "b21.json");
+    nlohmann::json robot = nlohmann::json::parse(in);
+    robot["name"] = "small";
+    robot["radius"] = 0.15;
+    robot["mesh"] = (test::models_dir() / "b21" / "b21.obj").string();
+    std::ofstream(dir / "small.json") << robot.dump();
+    std::ofstream(dir / "world.json")
+        << R"({"name": "hall", "map": "map.yaml", "robot": "small.json",
+               "cameras": {"over": {"position": [2, 1, 5], "look_at": [2, 1, 0]}},
+               "start": {"x": 0.5, "y": 1.0, "theta": 0.0}})";
+  }
+  const auto world = World::load(dir / "world.json");
+  EXPECT_DOUBLE_EQ(world->robot().radius, 0.15);
+  ASSERT_NE(world->camera("over"), nullptr);
+  ASSERT_TRUE(world->start().has_value());
+  EXPECT_TRUE(world->grid().occupied(world->grid().cell_of({2.05, 1.5})));
+  EXPECT_FALSE(world->grid().occupied(world->grid().cell_of({1.0, 1.5})));
+  // --robot-model still wins over the manifest's robot
+  const auto b21 = World::load(dir / "world.json", test::models_dir() / "b21" / "b21.json");
+  EXPECT_DOUBLE_EQ(b21->robot().radius, 0.26);
+  // not both
+  std::ofstream(dir / "both.json") << R"({"map": "map.yaml", "mesh": "x.obj"})";
+  EXPECT_THROW(World::load(dir / "both.json"), Error);
+}
+
 }  // namespace
 }  // namespace pss

@@ -127,5 +127,26 @@ TEST(CliPlan, StartInsideAWallIsAnError) {
   EXPECT_NE(r.err.find("--from: pose lies inside an obstacle"), std::string::npos) << r.err;
 }
 
+TEST(CliPlan, ARobotModelReplacesTheWorldsRobot) {
+  // the B21 with a radius of 0.6 m: the office's 1 m doors are too narrow for it
+  std::ifstream in(test::models_dir() / "b21" / "b21.json");
+  nlohmann::json robot = nlohmann::json::parse(in);
+  robot["radius"] = 0.6;
+  robot["mesh"] = (test::models_dir() / "b21" / "b21.obj").string();
+  const std::string wide = test::write_file("wide_robot.json", robot.dump());
+  const std::string args = "plan --world " + office() + " --from " + office_start() + " --to 11.25,3.72";
+  const auto b21 = run_pss(args);
+  ASSERT_EQ(b21.code, 0) << b21.err;
+  EXPECT_TRUE(nlohmann::json::parse(b21.out)["reachable"].get<bool>());
+  const auto big = run_pss(args + " --robot-model " + wide);
+  ASSERT_EQ(big.code, 0) << big.err;
+  EXPECT_FALSE(nlohmann::json::parse(big.out)["reachable"].get<bool>());
+  // a description that does not load is one line naming it
+  const auto bad = run_pss(args + " --robot-model " + test::write_file("bad_robot.json", "{"));
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_EQ(test::line_count(bad.err), 1) << bad.err;
+  EXPECT_NE(bad.err.find("bad_robot.json"), std::string::npos) << bad.err;
+}
+
 }  // namespace
 }  // namespace pss
