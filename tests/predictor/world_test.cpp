@@ -164,7 +164,8 @@ TEST(World, OfficeWallsAreSolidInTheGrid) {
 }
 
 TEST(World, AManifestMayNameAMapAndItsRobot) {
-  // a 4 m x 2 m ROS map with a wall across its middle, named by a manifest with its own robot,
+  // a 4 m x 2 m ROS map walled round, a wall across its middle, named by a manifest with its own
+  // robot,
   // a camera and a start pose
   const auto dir = test::output_dir() / "map_manifest";
   std::filesystem::create_directories(dir);
@@ -172,7 +173,10 @@ TEST(World, AManifestMayNameAMapAndItsRobot) {
     std::ofstream pgm(dir / "map.pgm", std::ios::binary);
     pgm << "P5\n40 20\n255\n";
     for (int r = 0; r < 20; ++r)
-      for (int c = 0; c < 40; ++c) pgm.put(static_cast<char>(c == 20 && r > 4 ? 0 : 254));
+      for (int c = 0; c < 40; ++c) {
+        const bool wall = (c == 20 && r > 4) || r == 0 || r == 19 || c == 0 || c == 39;
+        pgm.put(static_cast<char>(wall ? 0 : 254));
+      }
     std::ofstream(dir / "map.yaml") << "image: map.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\n"
                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
     std::ifstream in(test::models_dir() / "b21" / "b21.json");
@@ -190,8 +194,10 @@ TEST(World, AManifestMayNameAMapAndItsRobot) {
   EXPECT_DOUBLE_EQ(world->robot().radius, 0.15);
   ASSERT_NE(world->camera("over"), nullptr);
   ASSERT_TRUE(world->start().has_value());
-  EXPECT_TRUE(world->grid().occupied(world->grid().cell_of({2.05, 1.5})));
-  EXPECT_FALSE(world->grid().occupied(world->grid().cell_of({1.0, 1.5})));
+  // the middle wall runs from the bottom to y = 1.5, leaving a gap below the top wall
+  EXPECT_TRUE(world->grid().occupied(world->grid().cell_of({2.05, 1.0})));
+  EXPECT_FALSE(world->grid().occupied(world->grid().cell_of({2.05, 1.7})));
+  EXPECT_FALSE(world->grid().occupied(world->grid().cell_of({1.0, 1.0})));
   // --robot-model still wins over the manifest's robot
   const auto b21 = World::load(dir / "world.json", test::models_dir() / "b21" / "b21.json");
   EXPECT_DOUBLE_EQ(b21->robot().radius, 0.26);
