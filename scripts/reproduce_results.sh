@@ -55,4 +55,7 @@ for entry in "${tables[@]}"; do
   cp "$dir/results.md" "$root/docs/results/$name/"
   [[ -f $dir/displacement_by_gap.png ]] && cp "$dir/displacement_by_gap.png" "$root/docs/results/$name/"
 done
-echo "docs/accuracy.md and docs/results/ written" >&2
+# the README's experiment: the office without mismatch, with all its plots
+office="$out/office-mismatch-0"
+cp "$office"/results.md "$office"/results.json "$office"/*.png "$root/docs/experiment/"
+echo "docs/accuracy.md, docs/results/ and docs/experiment/ written" >&2
