@@ -3,6 +3,7 @@
 // independent path (pss predict replaying each run's syncs, and bins counted here); bad logs
 // are one line naming the file and line.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -84,9 +85,13 @@ std::string room_log(double duration) {
 class ImportedRoom : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = test::output_dir() / "imported_room";
-    fs::remove_all(dir_);
-    log_ = test::write_file("room-corrected.log", room_log(300.0));
+    // a folder of this process's own: ctest runs the tests of this suite side by side
+    const fs::path own = test::output_dir() / ("room_" + std::to_string(::getpid()));
+    fs::remove_all(own);
+    fs::create_directories(own);
+    dir_ = own / "imported";
+    log_ = (own / "room-corrected.log").string();
+    std::ofstream(log_) << room_log(300.0);
     const auto r = run_pss("import carmen " + log_ + " --out " + dir_.string() + " --runs 3");
     ASSERT_EQ(r.code, 0) << r.err;
   }
@@ -147,7 +152,7 @@ TEST_F(ImportedRoom, WritesTheMapTheTruthAndTheStreams) {
 }
 
 TEST_F(ImportedRoom, EvaluateScoresEveryRunAsPssPredictReplaysIt) {
-  const fs::path dir = test::output_dir() / "evaluated_room";
+  const fs::path dir = dir_.parent_path() / "evaluated";
   fs::remove_all(dir);
   fs::copy(dir_, dir, fs::copy_options::recursive);
   const std::string world = (dir / "map.yaml").string();
@@ -172,9 +177,10 @@ TEST_F(ImportedRoom, EvaluateScoresEveryRunAsPssPredictReplaysIt) {
       // replayed by pss predict at the same times: the same lines
       std::string times;
       for (const auto& l : lines) times += nlohmann::json(l["t"].get<double>()).dump() + "\n";
-      const auto replay =
-          run_pss("predict --world " + world + " --syncs " + (run / "syncs.jsonl").string() +
-                  " --times " + test::write_file("room_times.txt", times) + " --predictor " + name);
+      const auto replay = run_pss(
+          "predict --world " + world + " --syncs " + (run / "syncs.jsonl").string() + " --times " +
+          test::write_file("room_times_" + std::to_string(::getpid()) + ".txt", times) +
+          " --predictor " + name);
       ASSERT_EQ(replay.code, 0) << replay.err;
       std::istringstream replayed(replay.out);
       for (const auto& l : lines) {
