@@ -1,14 +1,12 @@
 #include "pss/predictor/evaluation.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <fstream>
-#include <mutex>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 #include "pss/predictor/rng.hpp"
+#include "run_pool.hpp"
 
 namespace pss {
 
@@ -329,33 +327,9 @@ EvaluationResult evaluate_runs(const World& world, const ValueIterationPlanner& 
   if (params.predictors.empty()) throw Error("no predictors to evaluate");
   for (const auto& name : params.predictors) make_predictor(name, world, planner);  // known?
 
-  std::vector<RunScore> scores(runs.size());
-  const int total = static_cast<int>(runs.size());
-  const int threads = std::clamp(
-      params.threads > 0 ? params.threads : static_cast<int>(std::thread::hardware_concurrency()),
-      1, std::max(1, total));
-  std::atomic<int> next{0};
-  std::mutex mutex;
-  int done = 0;
-  std::exception_ptr failure;
-  auto worker = [&]() {
-    for (int k; (k = next++) < total;) {
-      try {
-        RunScore s = predict_run(world, planner, runs[k], params);
-        std::lock_guard lock(mutex);
-        scores[k] = std::move(s);
-        if (progress) progress(++done, total);
-      } catch (...) {
-        std::lock_guard lock(mutex);
-        if (!failure) failure = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  std::vector<RunScore> scores = detail::run_in_parallel<RunScore>(
+      static_cast<int>(runs.size()), params.threads,
+      [&](int k) { return predict_run(world, planner, runs[k], params); }, progress);
   return score_runs(std::move(scores), params.predictors, params.seed);
 }
 

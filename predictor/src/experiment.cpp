@@ -1,14 +1,12 @@
 #include "pss/predictor/experiment.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <mutex>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/world.hpp"
+#include "run_pool.hpp"
 
 namespace pss {
 
@@ -52,32 +50,9 @@ ExperimentResult run_experiment(const World& world, const ValueIterationPlanner&
 
   ExperimentResult result;
   result.runs = params.runs;
-  result.run_data.resize(params.runs);
-  const int threads = std::clamp(
-      params.threads > 0 ? params.threads : static_cast<int>(std::thread::hardware_concurrency()),
-      1, params.runs);
-  std::atomic<int> next{0};
-  std::mutex mutex;
-  int done = 0;
-  std::exception_ptr failure;
-  auto worker = [&]() {
-    for (int k; (k = next++) < params.runs;) {
-      try {
-        ExperimentRun run = one_run(world, planner, mission, params, k);
-        std::lock_guard lock(mutex);
-        result.run_data[k] = std::move(run);
-        if (progress) progress(++done, params.runs);
-      } catch (...) {
-        std::lock_guard lock(mutex);
-        if (!failure) failure = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  result.run_data = detail::run_in_parallel<ExperimentRun>(
+      params.runs, params.threads,
+      [&](int k) { return one_run(world, planner, mission, params, k); }, progress);
 
   // the mission as driven, averaged over the runs
   for (const auto& run : result.run_data) {

@@ -136,7 +136,8 @@ std::unique_ptr<World> load_manifest(const std::filesystem::path& path,
   const nlohmann::json j = read_json_file(path);
   if (!j.is_object()) throw Error(where + ": a world manifest must be a JSON object");
   const auto dir = path.parent_path();
-  const std::filesystem::path own_robot = j.contains("robot") ? dir / json_string(j, "robot", where) : "";
+  const std::filesystem::path own_robot =
+      j.contains("robot") ? dir / json_string(j, "robot", where) : "";
 
   // a ROS map instead of a mesh: its walls, with the manifest's robot, cameras and start
   if (j.contains("map")) {

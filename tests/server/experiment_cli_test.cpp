@@ -13,17 +13,10 @@ namespace pss {
 namespace {
 
 namespace fs = std::filesystem;
+using test::read_jsonl;
 using test::run_pss;
 
 const std::string office = test::office_manifest().string();
-
-std::vector<nlohmann::json> read_jsonl(const fs::path& p) {
-  std::vector<nlohmann::json> out;
-  std::ifstream in(p);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
 
 const char* kTour = R"({"start":{"x":2.5,"y":0,"theta":0},"goals":[{"x":11.25,"y":3.72,"dwell":2},
                         {"x":15.75,"y":-3.72,"dwell":2}]})";

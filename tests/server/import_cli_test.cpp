@@ -18,15 +18,8 @@ namespace pss {
 namespace {
 
 namespace fs = std::filesystem;
+using test::read_jsonl;
 using test::run_pss;
-
-std::vector<nlohmann::json> read_jsonl(const fs::path& p) {
-  std::vector<nlohmann::json> out;
-  std::ifstream in(p);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
 
 // the range from (x, y) along angle a to the walls of the room [0, 10] x [0, 6]
 double room_range(double x, double y, double a) {
@@ -209,8 +202,9 @@ TEST_F(ImportedRoom, EvaluateScoresEveryRunAsPssPredictReplaysIt) {
       EXPECT_EQ(bins[b]["samples"].get<std::size_t>(), samples[b]) << name << " bin " << b;
       EXPECT_EQ(bins[b]["n"].get<std::size_t>(), gaps[b].size()) << name << " bin " << b;
       // the same sums in another order: rounding only
-      if (samples[b] > 0)
+      if (samples[b] > 0) {
         EXPECT_NEAR(bins[b]["mean"].get<double>(), sum[b] / samples[b], 1e-9) << name << " " << b;
+      }
     }
   }
   EXPECT_TRUE(fs::exists(dir / "results.md"));

@@ -134,7 +134,8 @@ TEST(CliPlan, ARobotModelReplacesTheWorldsRobot) {
   robot["radius"] = 0.6;
   robot["mesh"] = (test::models_dir() / "b21" / "b21.obj").string();
   const std::string wide = test::write_file("wide_robot.json", robot.dump());
-  const std::string args = "plan --world " + office() + " --from " + office_start() + " --to 11.25,3.72";
+  const std::string args =
+      "plan --world " + office() + " --from " + office_start() + " --to 11.25,3.72";
   const auto b21 = run_pss(args);
   ASSERT_EQ(b21.code, 0) << b21.err;
   EXPECT_TRUE(nlohmann::json::parse(b21.out)["reachable"].get<bool>());

@@ -5,8 +5,10 @@
 
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "test_util.hpp"
 
@@ -45,6 +47,15 @@ inline std::string write_file(const std::string& name, const std::string& text) 
   const auto path = output_dir() / name;
   std::ofstream(path) << text;
   return path.string();
+}
+
+// the JSON objects of a .jsonl file, blank lines skipped
+inline std::vector<nlohmann::json> read_jsonl(const std::filesystem::path& p) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(p);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
+  return out;
 }
 
 inline int line_count(const std::string& s) {

@@ -56,14 +56,12 @@ int run_experiment(int argc, char** argv) {
   ExperimentParams params;
   params.reference = reference_params(args);
   params.evaluation = evaluation_params(args);
-  params.runs = static_cast<int>(args.integer_or("runs", params.runs, 1, 1000));
-  params.period = args.number_or("period", params.period);
-  if (!(params.period >= 0.1 && params.period <= 120.0))
-    throw Error("--period must lie in [0.1, 120] s");
-  params.loss = args.number_or("loss", params.loss);
-  if (!(params.loss >= 0.0 && params.loss < 1.0)) throw Error("--loss must lie in [0, 1)");
-  params.seed =
-      static_cast<std::uint64_t>(args.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
+  const PacketOptions packets =
+      packet_options(args, {params.runs, params.period, params.loss, params.seed});
+  params.runs = packets.runs;
+  params.period = packets.period;
+  params.loss = packets.loss;
+  params.seed = packets.seed;
   params.threads = static_cast<int>(args.integer_or("threads", 0, 0, 256));
   const fs::path out = args.string("out");
   const auto world = load_world(args);

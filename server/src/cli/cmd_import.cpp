@@ -64,14 +64,12 @@ int import_carmen(int argc, char** argv) {
   if (!has_log) throw Error("missing the log: pss import carmen LOG[.gz] --out DIR");
   const fs::path log_path = argv[0];
   SyncStreamParams params;
-  params.runs = static_cast<int>(args.integer_or("runs", params.runs, 1, 1000));
-  params.period = args.number_or("period", params.period);
-  if (!(params.period >= 0.1 && params.period <= 120.0))
-    throw Error("--period must lie in [0.1, 120] s");
-  params.loss = args.number_or("loss", params.loss);
-  if (!(params.loss >= 0.0 && params.loss < 1.0)) throw Error("--loss must lie in [0, 1)");
-  params.seed =
-      static_cast<std::uint64_t>(args.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
+  const PacketOptions packets =
+      packet_options(args, {params.runs, params.period, params.loss, params.seed});
+  params.runs = packets.runs;
+  params.period = packets.period;
+  params.loss = packets.loss;
+  params.seed = packets.seed;
   params.goals.ahead = args.number_or("ahead", params.goals.ahead);
   if (!(params.goals.ahead > 0.0 && params.goals.ahead <= 1000.0))
     throw Error("--ahead must lie in (0, 1000] m");

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "pss/predictor/experiment.hpp"
@@ -175,6 +176,17 @@ EvaluationParams evaluation_params(const Args& args) {
   p.rate = args.number_or("rate", p.rate);
   if (!(p.rate > 0.0 && p.rate <= 100.0)) throw Error("--rate must lie in (0, 100] Hz");
   p.spread = args.flag("spread");
+  return p;
+}
+
+PacketOptions packet_options(const Args& args, PacketOptions p) {
+  p.runs = static_cast<int>(args.integer_or("runs", p.runs, 1, 1000));
+  p.period = args.number_or("period", p.period);
+  if (!(p.period >= 0.1 && p.period <= 120.0)) throw Error("--period must lie in [0.1, 120] s");
+  p.loss = args.number_or("loss", p.loss);
+  if (!(p.loss >= 0.0 && p.loss < 1.0)) throw Error("--loss must lie in [0, 1)");
+  p.seed = static_cast<std::uint64_t>(
+      args.integer_or("seed", static_cast<long>(p.seed), 0, std::numeric_limits<long>::max()));
   return p;
 }
 

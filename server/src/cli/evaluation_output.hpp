@@ -2,6 +2,7 @@
 // (`runs/K/<predictor>.jsonl`, lines of `pss predict`), results.json, results.md and the plots.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -15,6 +16,16 @@ namespace pss::cli {
 // --predictors LIST, --rate HZ, --spread: the options of the evaluation both commands take
 void append_evaluation_options(std::vector<OptionSpec>& specs);
 EvaluationParams evaluation_params(const Args& args);
+
+// --runs, --period, --loss, --seed: how the packets of a robot reach a viewer, for
+// `pss experiment` and `pss import`; each checked, the defaults kept where absent
+struct PacketOptions {
+  int runs = 6;
+  double period = 6.0;
+  double loss = 0.25;
+  std::uint64_t seed = 1;
+};
+PacketOptions packet_options(const Args& args, PacketOptions defaults);
 
 // A truth log and a sync log (`pss predict`'s input); throw pss::Error when they cannot be
 // written
