@@ -1,14 +1,12 @@
 #include "pss/predictor/evaluation.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <fstream>
-#include <mutex>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 #include "pss/predictor/rng.hpp"
+#include "run_pool.hpp"
 
 namespace pss {
 
@@ -20,6 +18,7 @@ constexpr int kDistanceBins = 16;
 constexpr double kDistanceBin = 0.5;
 constexpr double kPooledFrom = 6.0;  // s: the pooled comparison covers gaps from here to 20 s
 constexpr int kBootstrap = 2000;     // resamples of the pooled ratio's interval
+constexpr double kSnap = 1e-3;       // s: a query this close to a truth sample is at it
 
 // The samples of one bin grouped by gap: the sum and count per gap, in the order gaps come
 // (the samples of one gap are contiguous within a bin: time and distance only grow in a gap).
@@ -116,8 +115,12 @@ RunScore predict_run(const World& world, const ValueIterationPlanner& planner,
   std::optional<double> newest;
   std::size_t gap_id = 0;
   double driven_at_sync = 0.0;
+  std::size_t near = 0;  // the truth sample at or after the last query
   for (std::size_t q = 0; q < queries; ++q) {
-    const double t = t0 + static_cast<double>(q) / params.rate;
+    // the grid time, or the truth's own sample time when one is within a millisecond of it
+    double t = t0 + static_cast<double>(q) / params.rate;
+    while (near + 1 < run.truth.size() && run.truth[near].t < t - kSnap) ++near;
+    if (std::abs(run.truth[near].t - t) <= kSnap) t = run.truth[near].t;
     // the packets that have arrived by t; only a newer one resynchronises (state-less sync)
     while (next < run.syncs.size() && run.syncs[next].stamp <= t) {
       const SyncMessage& m = run.syncs[next++];
@@ -324,33 +327,9 @@ EvaluationResult evaluate_runs(const World& world, const ValueIterationPlanner& 
   if (params.predictors.empty()) throw Error("no predictors to evaluate");
   for (const auto& name : params.predictors) make_predictor(name, world, planner);  // known?
 
-  std::vector<RunScore> scores(runs.size());
-  const int total = static_cast<int>(runs.size());
-  const int threads = std::clamp(
-      params.threads > 0 ? params.threads : static_cast<int>(std::thread::hardware_concurrency()),
-      1, std::max(1, total));
-  std::atomic<int> next{0};
-  std::mutex mutex;
-  int done = 0;
-  std::exception_ptr failure;
-  auto worker = [&]() {
-    for (int k; (k = next++) < total;) {
-      try {
-        RunScore s = predict_run(world, planner, runs[k], params);
-        std::lock_guard lock(mutex);
-        scores[k] = std::move(s);
-        if (progress) progress(++done, total);
-      } catch (...) {
-        std::lock_guard lock(mutex);
-        if (!failure) failure = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  std::vector<RunScore> scores = detail::run_in_parallel<RunScore>(
+      static_cast<int>(runs.size()), params.threads,
+      [&](int k) { return predict_run(world, planner, runs[k], params); }, progress);
   return score_runs(std::move(scores), params.predictors, params.seed);
 }
 

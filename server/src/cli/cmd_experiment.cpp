@@ -56,14 +56,12 @@ int run_experiment(int argc, char** argv) {
   ExperimentParams params;
   params.reference = reference_params(args);
   params.evaluation = evaluation_params(args);
-  params.runs = static_cast<int>(args.integer_or("runs", params.runs, 1, 1000));
-  params.period = args.number_or("period", params.period);
-  if (!(params.period >= 0.1 && params.period <= 120.0))
-    throw Error("--period must lie in [0.1, 120] s");
-  params.loss = args.number_or("loss", params.loss);
-  if (!(params.loss >= 0.0 && params.loss < 1.0)) throw Error("--loss must lie in [0, 1)");
-  params.seed =
-      static_cast<std::uint64_t>(args.integer_or("seed", 1, 0, std::numeric_limits<long>::max()));
+  const PacketOptions packets =
+      packet_options(args, {params.runs, params.period, params.loss, params.seed});
+  params.runs = packets.runs;
+  params.period = packets.period;
+  params.loss = packets.loss;
+  params.seed = packets.seed;
   params.threads = static_cast<int>(args.integer_or("threads", 0, 0, 256));
   const fs::path out = args.string("out");
   const auto world = load_world(args);
@@ -102,6 +100,7 @@ int run_experiment(int argc, char** argv) {
   header["period"] = params.period;
   header["loss"] = params.loss;
   header["seed"] = params.seed;
+  header["mismatch"] = params.reference.mismatch;
   header["rate"] = params.evaluation.rate;
   nlohmann::ordered_json trailer;
   trailer["skipped_goals"] = result.unreachable_goals;
@@ -115,8 +114,9 @@ int run_experiment(int argc, char** argv) {
   std::ostringstream summary;
   summary << std::fixed << std::setprecision(2) << result.runs << " runs of the reference robot in "
           << world->name() << ", a packet every " << params.period << " s, " << params.loss * 100.0
-          << "% lost; mission " << result.length_m << " m in " << result.duration_s << " s ("
-          << result.mean_speed * 100.0 << " cm/s on average).";
+          << "% lost, navigation mismatch " << params.reference.mismatch << "; mission "
+          << result.length_m << " m in " << result.duration_s << " s (" << result.mean_speed * 100.0
+          << " cm/s on average).";
   if (!result.unreachable_goals.empty()) {
     summary << " Skipped goals (unreachable in the model):";
     for (int g : result.unreachable_goals) summary << " " << g + 1;
