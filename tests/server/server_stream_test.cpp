@@ -90,7 +90,7 @@ class StreamServerTest : public test::OfficeTest {
   std::vector<test::MjpegPart> read_stream(const std::string& path, std::size_t parts,
                                            double seconds = 30.0,
                                            httplib::Headers* headers = nullptr,
-                                           int* status = nullptr) const {
+                                           std::vector<double>* arrivals = nullptr) const {
     test::MjpegParser parser("pssframe");
     std::vector<test::MjpegPart> out;
     const auto end = Clock::now() + std::chrono::duration<double>(seconds);
@@ -99,12 +99,16 @@ class StreamServerTest : public test::OfficeTest {
         path.c_str(),
         [&](const httplib::Response& res) {
           if (headers) *headers = res.headers;
-          if (status) *status = res.status;
           return res.status == 200;
         },
         [&](const char* data, std::size_t size) {
           EXPECT_TRUE(parser.feed(data, size)) << parser.error();
-          for (auto& p : parser.take()) out.push_back(std::move(p));
+          for (auto& p : parser.take()) {
+            out.push_back(std::move(p));
+            if (arrivals)
+              arrivals->push_back(
+                  std::chrono::duration<double>(Clock::now().time_since_epoch()).count());
+          }
           return out.size() < parts && Clock::now() < end;
         });
     return out;
@@ -252,12 +256,18 @@ TEST_F(StreamServerTest, AClientThatStopsReadingIsDroppedWhileOthersStreamOn) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ASSERT_EQ(http_->streams().active(), 1u);
 
-  // meanwhile a reading viewer gets every frame at its rate: 30 parts at 10 fps in ~3 s
+  // meanwhile a reading viewer gets every frame at its rate: 30 parts at 10 fps, never held up
+  // by the stalled one (that would be a gap of the write timeout, 10 s); on a loaded machine a
+  // part may come a few ticks late, so gaps up to 1 s pass
   const auto begin = Clock::now();
-  const auto parts = read_stream("/api/v1/robots/r/stream.mjpeg?width=320&height=240", 30, 20.0);
-  const double elapsed = std::chrono::duration<double>(Clock::now() - begin).count();
+  std::vector<double> arrivals;
+  const auto parts = read_stream("/api/v1/robots/r/stream.mjpeg?width=320&height=240", 30, 20.0,
+                                 nullptr, &arrivals);
   EXPECT_EQ(parts.size(), 30u);
-  EXPECT_LT(elapsed, 4.5);  // 2.9 s of ticks, slack for the loaded machine
+  double longest = 0.0;
+  for (std::size_t i = 1; i < arrivals.size(); ++i)
+    longest = std::max(longest, arrivals[i] - arrivals[i - 1]);
+  EXPECT_LT(longest, 1.0) << "a part came " << longest << " s after the one before";
 
   // the stalled stream is dropped once its socket buffers are full and the write timeout (10 s)
   // passes, up to twice when a frame was half written: 17.6 s on the idle 2-core machine, up to
