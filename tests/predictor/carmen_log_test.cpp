@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <sstream>
 
 #include "test_util.hpp"
 
@@ -17,16 +18,18 @@ namespace {
 
 // a FLASER line with n beams of `range` at the corrected pose (x, y, theta), stamped t
 std::string flaser(double x, double y, double theta, double t, int n = 3, double range = 2.0) {
-  std::string line = "FLASER " + std::to_string(n);
-  for (int i = 0; i < n; ++i) line += " " + std::to_string(range);
-  const std::string pose =
-      " " + std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(theta);
-  return line + pose + pose + " " + std::to_string(t) + " host " + std::to_string(t) + "\n";
+  std::ostringstream line;
+  line << "FLASER " << n;
+  for (int i = 0; i < n; ++i) line << " " << range;
+  line << " " << x << " " << y << " " << theta << " " << x << " " << y << " " << theta << " " << t
+       << " host " << t << "\n";
+  return line.str();
 }
 
 std::string odom(double x, double y, double theta, double t) {
-  return "ODOM " + std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(theta) +
-         " 0 0 0 " + std::to_string(t) + " host " + std::to_string(t) + "\n";
+  std::ostringstream line;
+  line << "ODOM " << x << " " << y << " " << theta << " 0 0 0 " << t << " host " << t << "\n";
+  return line.str();
 }
 
 std::string expect_error(const std::string& text) {

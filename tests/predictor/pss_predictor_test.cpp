@@ -250,7 +250,9 @@ TEST(PssPredictor, ARebuiltPredictorPredictsExactlyWhatTheOriginalDid) {
       EXPECT_EQ(a.pose.y, b.pose.y) << dt;
       EXPECT_EQ(a.v, b.v) << dt;
       EXPECT_EQ(a.spread.has_value(), spread);
-      if (spread) EXPECT_EQ(*a.spread, *b.spread) << dt;
+      if (spread) {
+        EXPECT_EQ(*a.spread, *b.spread) << dt;
+      }
     }
   }
 }
