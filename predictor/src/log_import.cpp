@@ -232,7 +232,8 @@ void walk_cells(const OccupancyGrid& g, Eigen::Vector2d a, Eigen::Vector2d b, Vi
 
 ScanMap build_scan_map(const std::vector<RangeScan>& scans, const std::vector<TruthSample>& path,
                        const ScanMapParams& params) {
-  // the echoes of every scan in the map frame (nullopt: the beam saw nothing)
+  // every beam in the map frame: from the laser to its echo, or as far as it clears free space
+  // when it saw nothing
   struct Beam {
     Eigen::Vector2d from, to;
     bool echo;
@@ -280,10 +281,9 @@ ScanMap build_scan_map(const std::vector<RangeScan>& scans, const std::vector<Tr
       const Beam& b = scan[i];
       if ((b.to - b.from).squaredNorm() == 0.0) continue;
       const Cell end = g.cell_of(b.to);
-      const double free_reach = params.free_range;
       const Eigen::Vector2d stop =
-          (b.to - b.from).norm() > free_reach
-              ? Eigen::Vector2d(b.from + free_reach * (b.to - b.from).normalized())
+          (b.to - b.from).norm() > params.free_range
+              ? Eigen::Vector2d(b.from + params.free_range * (b.to - b.from).normalized())
               : b.to;
       walk_cells(g, b.from, stop, [&](Cell c) {
         if (g.in_bounds(c) && !(b.echo && c.x == end.x && c.y == end.y)) ++passes[g.index(c)];
