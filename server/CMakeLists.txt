@@ -1,4 +1,4 @@
-# pss_server: robot sessions, HTTP (cpp-httplib), UDP intake, render pool, embedded viewer
+# pss_server: HTTP (cpp-httplib on our own connections), render pool, embedded viewer
 set(pss_web_files ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/viewer.js
                   ${CMAKE_CURRENT_SOURCE_DIR}/web/viewer.css)
 set(pss_web_cpp ${CMAKE_CURRENT_BINARY_DIR}/viewer_assets.cpp)
@@ -9,18 +9,28 @@ add_custom_command(
   DEPENDS ${pss_web_files} ${CMAKE_CURRENT_SOURCE_DIR}/web/embed_web.cmake
   COMMENT "Embedding the browser viewer"
   VERBATIM)
+# pss_service: robot sessions, sync logs, query parameters, metrics, UDP intake (no GL, no HTTP)
+add_library(pss_service STATIC
+  src/metrics.cpp
+  src/query.cpp
+  src/service.cpp
+  src/sync_store.cpp
+  src/udp_intake.cpp
+)
+add_library(pss::service ALIAS pss_service)
+target_include_directories(pss_service PUBLIC include PRIVATE src)
+target_link_libraries(pss_service PUBLIC pss::predictor Threads::Threads pss_options)
+
 add_library(pss_server STATIC
+  src/connections.cpp
   src/demo_robot.cpp
   src/http_server.cpp
-  src/metrics.cpp
   src/render_pool.cpp
-  src/service.cpp
-  src/udp_intake.cpp
   ${pss_web_cpp}
 )
 add_library(pss::server ALIAS pss_server)
-target_include_directories(pss_server PUBLIC include)
-target_link_libraries(pss_server PUBLIC pss::predictor pss::renderer PkgConfig::HTTPLIB
+target_include_directories(pss_server PUBLIC include PRIVATE src)
+target_link_libraries(pss_server PUBLIC pss::service pss::renderer PkgConfig::HTTPLIB
                                         Threads::Threads pss_options)
 
 # the command-line front end; the HTTP service (pss_server) joins it here

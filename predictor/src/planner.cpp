@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <cassert>
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "pss/predictor/lru_cache.hpp"
 #include "pss/predictor/types.hpp"
 
 namespace pss {
@@ -262,11 +264,16 @@ std::size_t ValueFunction::bytes() const {
 // ValueIterationPlanner
 
 struct ValueIterationPlanner::Cache {
-  using Entry = std::pair<std::size_t, std::shared_ptr<const ValueFunction>>;
   std::mutex mutex;
-  std::list<Entry> lru;  // most recently used first
-  std::unordered_map<std::size_t, std::list<Entry>::iterator> by_goal;
-  std::size_t bytes = 0;
+  LruCache<std::size_t, std::shared_ptr<const ValueFunction>> lru;  // by goal cell; cost: bytes
+  // every value function handed out, by goal cell, while anyone holds it
+  std::unordered_map<std::size_t, std::weak_ptr<const ValueFunction>> handed_out;
+  // the count and size of those alive, kept by their deleters (shared: a value function may
+  // outlive the planner's cache only in a caller's bug, but its deleter must not dangle)
+  struct Alive {
+    std::atomic<std::size_t> count{0}, bytes{0};
+  };
+  std::shared_ptr<Alive> alive = std::make_shared<Alive>();
   std::size_t hits = 0;
   std::size_t misses = 0;
 };
@@ -449,54 +456,69 @@ std::shared_ptr<const ValueFunction> ValueIterationPlanner::cached(
     const double v = vf.value_at(*from);
     return std::isfinite(v) && v <= vf.bound() - 0.5 * params_.bounded_margin;
   };
+  Cache& cache = *cache_;
+  const auto budget = static_cast<std::size_t>(params_.cache_budget_mib * 1024.0 * 1024.0);
+  // drops the least recently used until what is alive fits the budget, the newest staying (those
+  // still held elsewhere stay alive, and can be handed out again, until their holders let go)
+  const auto fit_budget = [&] {
+    while (cache.alive->bytes.load() > budget && cache.lru.size() > 1) cache.lru.pop_oldest();
+  };
 
-  // look the goal cell up
+  // look the goal cell up: in the cache, else among those still held elsewhere
   const Cell goal_cell = snap_goal(*map_, goal);
   const std::size_t key = map_->padded(goal_cell);
   {
-    std::lock_guard lock(cache_->mutex);
-    if (auto it = cache_->by_goal.find(key);
-        it != cache_->by_goal.end() && covers(*it->second->second)) {
-      ++cache_->hits;
-      cache_->lru.splice(cache_->lru.begin(), cache_->lru, it->second);
-      return it->second->second;
+    std::lock_guard lock(cache.mutex);
+    if (auto* vf = cache.lru.get(key); vf != nullptr && covers(**vf)) {
+      ++cache.hits;
+      return *vf;
     }
-    ++cache_->misses;
+    if (const auto it = cache.handed_out.find(key); it != cache.handed_out.end()) {
+      if (auto vf = it->second.lock(); vf != nullptr && covers(*vf)) {
+        ++cache.hits;
+        cache.lru.put(key, vf, vf->bytes());
+        fit_budget();
+        return vf;
+      }
+    }
+    ++cache.misses;
   }
 
-  // compute outside the lock, so that other goals are served meanwhile
+  // compute outside the lock, so that other goals are served meanwhile; counted while alive
   const Eigen::Vector2d centre = map_->inflated.center_of(goal_cell);
-  auto vf =
+  std::shared_ptr<const ValueFunction> computed =
       from != nullptr ? compute_value_function(centre, *from) : compute_value_function(centre);
+  const std::size_t bytes = computed->bytes();
+  std::shared_ptr<Cache::Alive> alive = cache.alive;
+  alive->count += 1;
+  alive->bytes += bytes;
+  const ValueFunction* raw = computed.get();
+  std::shared_ptr<const ValueFunction> vf(raw, [computed, alive, bytes](const ValueFunction*) {
+    alive->count -= 1;
+    alive->bytes -= bytes;
+  });
 
-  // insert (unless another thread was faster with one that covers as much), replacing a
-  // smaller one, then evict the least recently used
-  std::lock_guard lock(cache_->mutex);
-  if (auto it = cache_->by_goal.find(key); it != cache_->by_goal.end()) {
-    const auto& old = it->second->second;
-    if (old->complete() || (!vf->complete() && old->bound() >= vf->bound())) {
-      if (covers(*old)) return old;
-    }
-    cache_->bytes -= old->bytes();
-    cache_->lru.erase(it->second);
-    cache_->by_goal.erase(it);
+  // insert (unless another thread was faster with one that covers as much), then keep to the
+  // budget
+  std::lock_guard lock(cache.mutex);
+  if (auto* old = cache.lru.get(key); old != nullptr) {
+    const ValueFunction& o = **old;
+    if ((o.complete() || (!vf->complete() && o.bound() >= vf->bound())) && covers(o)) return *old;
   }
-  cache_->lru.emplace_front(key, vf);
-  cache_->by_goal.emplace(key, cache_->lru.begin());
-  cache_->bytes += vf->bytes();
-  const auto budget = static_cast<std::size_t>(params_.cache_budget_mib * 1024.0 * 1024.0);
-  while (cache_->bytes > budget && cache_->lru.size() > 1) {
-    const auto& [old_key, old_vf] = cache_->lru.back();
-    cache_->bytes -= old_vf->bytes();
-    cache_->by_goal.erase(old_key);
-    cache_->lru.pop_back();
+  cache.lru.put(key, vf, bytes);
+  cache.handed_out[key] = vf;
+  // forget those nobody holds any more, now and then
+  if (cache.handed_out.size() > 2 * cache.lru.size() + 64) {
+    std::erase_if(cache.handed_out, [](const auto& entry) { return entry.second.expired(); });
   }
+  fit_budget();
   return vf;
 }
 
 ValueIterationPlanner::CacheStats ValueIterationPlanner::cache_stats() const {
   std::lock_guard lock(cache_->mutex);
-  return {cache_->lru.size(), cache_->bytes, cache_->hits, cache_->misses};
+  return {cache_->lru.size(),          cache_->lru.cost(), cache_->alive->count.load(),
+          cache_->alive->bytes.load(), cache_->hits,       cache_->misses};
 }
 
 std::vector<Cell> ValueIterationPlanner::descent(const ValueFunction& vf,

@@ -40,12 +40,6 @@ std::vector<std::vector<std::uint32_t>> solids(const TriangleMesh& mesh) {
   return groups;
 }
 
-Eigen::Vector2d to_robot_frame(const Pose2& pose, const Eigen::Vector2d& p) {
-  const double c = std::cos(pose.theta), s = std::sin(pose.theta);
-  const Eigen::Vector2d d = p - Eigen::Vector2d(pose.x, pose.y);
-  return {c * d.x() + s * d.y(), -s * d.x() + c * d.y()};
-}
-
 // A person walking between random places of the floor along planned paths.
 struct Person {
   Eigen::Vector2d position;

@@ -6,10 +6,14 @@
 #include <cstdio>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <regex>
 
+#include "connections.hpp"
+#include "format.hpp"
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/camera.hpp"
 #include "pss/server/metrics.hpp"
+#include "pss/server/query.hpp"
 #include "pss/server/render_pool.hpp"
 #include "pss/server/service.hpp"
 #include "pss/server/viewer_assets.hpp"
@@ -23,51 +27,21 @@ namespace pss {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using Request = httplib::Request;
+using Response = httplib::Response;
 
-// when the request being handled on this thread arrived (set before routing)
+// the request being handled on this thread: when it arrived and the route that took it
 thread_local Clock::time_point request_start{};
+thread_local const char* request_route = nullptr;
 
 std::string error_json(const std::string& message) {
   return nlohmann::json{{"error", message}}.dump();
 }
 
-void fail(httplib::Response& res, int status, const std::string& message) {
+void fail(Response& res, int status, const std::string& message) {
   res.status = status;
   if (status == 503) res.set_header("Retry-After", "1");
   res.set_content(error_json(message), "application/json");
-}
-
-std::string fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::optional<double> number_param(const httplib::Request& req, const char* name) {
-  if (!req.has_param(name)) return std::nullopt;
-  return parse_query_number(req.get_param_value(name), name);
-}
-
-int size_param(const httplib::Request& req, const char* name, int fallback, int max) {
-  if (!req.has_param(name)) return fallback;
-  const std::string text = req.get_param_value(name);
-  const double v = parse_query_number(text, name);
-  if (v != std::floor(v) || v < 1 || v > max)
-    throw ServiceError(400, std::string(name) + ": expected an integer 1.." + std::to_string(max) +
-                                ", got '" + text.substr(0, 32) + "'");
-  return static_cast<int>(v);
-}
-
-std::string predictor_param(const httplib::Request& req, bool allow_both) {
-  const std::string p = req.has_param("predictor") ? req.get_param_value("predictor") : "pss";
-  if (p == "pss" || p == "extrapolation" || (allow_both && p == "both")) return p;
-  if (p == "both")
-    throw ServiceError(400,
-                       "predictor: state answers one predictor (pss or extrapolation); both is "
-                       "for frame.png");
-  throw ServiceError(400, "predictor: expected pss, extrapolation" +
-                              std::string(allow_both ? " or both" : "") + ", got '" +
-                              p.substr(0, 32) + "'");
 }
 
 const char* status_message(int status) {
@@ -91,9 +65,18 @@ const char* status_message(int status) {
   }
 }
 
+// a reply's velocities: values this small are rounding left over from a decay to zero
+double flushed(double v) {
+  constexpr double kTiny = 1e-12;  // m/s or rad/s: far below anything a robot does
+  return std::abs(v) < kTiny ? 0.0 : v;
+}
+
 nlohmann::ordered_json state_json(const Prediction& p, const PredictedState& s,
                                   const std::string& predictor) {
-  nlohmann::ordered_json j = prediction_json(s, predictor);
+  PredictedState shown = s;
+  shown.v = flushed(s.v);
+  shown.omega = flushed(s.omega);
+  nlohmann::ordered_json j = prediction_json(shown, predictor);
   j["robot"] = p.robot;
   j["stamp"] = p.sync.stamp;
   if (p.sync.seq) j["seq"] = *p.sync.seq;
@@ -104,14 +87,226 @@ nlohmann::ordered_json state_json(const Prediction& p, const PredictedState& s,
   return j;
 }
 
+// ---------------------------------------------------------------------------------------------
+// the handlers, one a route
+
+void post_sync(const HttpContext& ctx, const Request& req, Response& res) {
+  // who may send it, and how
+  const std::string id = req.matches[1].str();
+  if (!valid_robot_id(id))
+    throw ServiceError(400,
+                       "robot id '" + id.substr(0, 80) + "' does not match [A-Za-z0-9_-]{1,64}");
+  std::optional<std::string> token;
+  const std::string auth = req.get_header_value("Authorization");
+  if (auth.rfind("Bearer ", 0) == 0) token = auth.substr(7);
+  if (ctx.service.requires_token() && !token)
+    throw ServiceError(401, "this server needs a sync token (Authorization: Bearer ..)");
+  const std::string type = req.get_header_value("Content-Type");
+  const std::string media = type.substr(0, type.find(';'));
+  if (media != "application/json")
+    throw ServiceError(415,
+                       "Content-Type: expected application/json, got '" + type.substr(0, 64) + "'");
+  // taken or dropped
+  const SyncResult r = ctx.service.submit_sync(id, req.body, token, "http");
+  nlohmann::ordered_json j = {{"accepted", r.accepted},
+                              {"reason", r.reason},
+                              {"robot", r.message.robot},
+                              {"stamp", r.message.stamp},
+                              {"newest_stamp", r.newest_stamp}};
+  res.set_content(j.dump(), "application/json");
+}
+
+void get_robots(const HttpContext& ctx, const Request&, Response& res) {
+  res.set_content(ctx.service.robots_json(), "application/json");
+}
+
+void get_state(const HttpContext& ctx, const Request& req, Response& res) {
+  const Query q(req.params);
+  const std::string predictor = q.predictor(false);
+  const Prediction p = ctx.service.predict(req.matches[1].str(), q.number("t"), predictor == "pss",
+                                           predictor == "extrapolation");
+  const auto& state = predictor == "pss" ? *p.pss : *p.extrapolation;
+  res.set_content(state_json(p, state, predictor).dump(), "application/json");
+}
+
+void get_syncs(const HttpContext& ctx, const Request& req, Response& res) {
+  // at most `limit` lines, streamed from the log; where to go on when cut short
+  const Query q(req.params);
+  const std::size_t limit = q.integer("limit", ctx.options.syncs_limit, ctx.options.syncs_max);
+  std::shared_ptr<const SyncSlice> slice =
+      ctx.service.syncs(req.matches[1].str(), q.number("from"), q.number("to"), limit);
+  if (slice->next_from()) res.set_header("X-PSS-Next-From", format_exact(*slice->next_from()));
+  const auto size = static_cast<std::size_t>(slice->size());
+  res.set_content_provider(
+      size, "application/x-ndjson",
+      [slice](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+        std::string chunk;
+        if (!slice->read(offset, std::min<std::size_t>(length, 64 * 1024), chunk)) return false;
+        return sink.write(chunk.data(), chunk.size());
+      });
+}
+
+void get_frame_png(const HttpContext& ctx, const Request& req, Response& res) {
+  // what to draw
+  const Query q(req.params);
+  const World& world = ctx.service.world();
+  const auto width =
+      static_cast<int>(q.integer("width", 640, static_cast<std::size_t>(ctx.options.max_width)));
+  const auto height =
+      static_cast<int>(q.integer("height", 480, static_cast<std::size_t>(ctx.options.max_height)));
+  const std::string predictor = q.predictor(true);
+  const std::string camera = q.text("camera", default_camera(world));
+  const auto names = camera_names(world);
+  if (std::find(names.begin(), names.end(), camera) == names.end())
+    throw ServiceError(400, "camera: no camera '" + camera.substr(0, 64) + "'");
+  const Prediction p =
+      ctx.service.predict(req.matches[1].str(), q.number("t"), predictor != "extrapolation",
+                          predictor != "pss", ctx.options.frame_quantum);
+  if (ctx.pool == nullptr) throw ServiceError(503, "rendering is off in this server");
+
+  // the same frame is the same ETag
+  const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" +
+                          format_exact(p.sync.stamp) + "|" + format_exact(p.t) + "|" + camera +
+                          "|" + std::to_string(width) + "x" + std::to_string(height) + "|" +
+                          predictor;
+  char etag[32];
+  std::snprintf(etag, sizeof etag, "\"%016zx\"", std::hash<std::string>{}(key));
+  res.set_header("ETag", etag);
+  res.set_header("Cache-Control", "no-cache");
+  res.set_header("X-PSS-Time", format_exact(p.t));
+  if (req.get_header_value("If-None-Match") == etag) {
+    res.status = 304;
+    return;
+  }
+
+  // drawn by the pool (queued as this client's), written straight from the cached buffer
+  auto frame = ctx.pool->frame(
+      key,
+      [&] {
+        FrameJob job;
+        job.camera = camera;
+        job.width = width;
+        job.height = height;
+        if (p.pss) job.scene.robots.push_back({p.pss->pose, {1, 1, 1, 0}, false, "pss"});
+        if (p.extrapolation) {
+          if (p.pss)
+            job.scene.robots.push_back(ghost_robot(p.extrapolation->pose, 1, "extrapolation"));
+          else
+            job.scene.robots.push_back(
+                {p.extrapolation->pose, {1, 1, 1, 0}, false, "extrapolation"});
+        }
+        job.scene.overlays.goal = p.sync.goal;
+        return job;
+      },
+      req.remote_addr);
+  if (frame.wait_for(std::chrono::duration<double>(ctx.options.frame_timeout)) !=
+      std::future_status::ready)
+    throw ServiceError(503, "the frame took too long");
+  const PngPtr png = frame.get();
+  res.set_content_provider(png->size(), "image/png",
+                           [png](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                             return sink.write(reinterpret_cast<const char*>(png->data()) + offset,
+                                               length);
+                           });
+}
+
+void get_cameras(const HttpContext& ctx, const Request&, Response& res) {
+  const World& world = ctx.service.world();
+  nlohmann::ordered_json cams = nlohmann::ordered_json::array();
+  for (const auto& c : world.cameras())
+    cams.push_back({{"name", c.name},
+                    {"builtin", false},
+                    {"position", {c.position.x(), c.position.y(), c.position.z()}},
+                    {"look_at", {c.look_at.x(), c.look_at.y(), c.look_at.z()}},
+                    {"fov_y", c.fov_y}});
+  for (const auto& name : builtin_cameras()) cams.push_back({{"name", name}, {"builtin", true}});
+  res.set_content(
+      nlohmann::ordered_json{{"cameras", cams}, {"default", default_camera(world)}}.dump(),
+      "application/json");
+}
+
+void get_healthz(const HttpContext& ctx, const Request&, Response& res) {
+  const auto area = ctx.service.world().area();
+  res.set_content(
+      nlohmann::ordered_json{
+          {"status", "ok"},
+          {"robots", ctx.service.robot_ids().size()},
+          {"world", ctx.service.world().name()},
+          {"area", {area.min().x(), area.min().y(), area.max().x(), area.max().y()}}}
+          .dump(),
+      "application/json");
+}
+
+void get_metrics(const HttpContext& ctx, const Request&, Response& res) {
+  res.set_content(ctx.metrics.prometheus(), "text/plain; version=0.0.4");
+}
+
+void get_viewer(const HttpContext&, const Request& req, Response& res) {
+  const ViewerAsset* asset = viewer_asset(req.path);
+  if (asset == nullptr) throw ServiceError(404, "not found");
+  res.set_content(std::string(asset->body), std::string(asset->content_type).c_str());
+}
+
+// the routes with their regexes compiled once, for route_of and 405 answers
+struct CompiledRoute {
+  const Route* route;
+  std::regex pattern;
+};
+const std::vector<CompiledRoute>& compiled_routes() {
+  static const std::vector<CompiledRoute> compiled = [] {
+    std::vector<CompiledRoute> out;
+    for (const Route& r : HttpServer::routes()) out.push_back({&r, std::regex(r.pattern)});
+    return out;
+  }();
+  return compiled;
+}
+
 }  // namespace
 
+// The API, as DESIGN.md's table has it.
+const std::vector<Route>& HttpServer::routes() {
+  static const std::vector<Route> table = {
+      {"POST", R"(/api/v1/robots/([^/]+)/sync)", "/api/v1/robots/{id}/sync", post_sync},
+      {"GET", R"(/api/v1/robots/?)", "/api/v1/robots", get_robots},
+      {"GET", R"(/api/v1/robots/([^/]+)/state)", "/api/v1/robots/{id}/state", get_state},
+      {"GET", R"(/api/v1/robots/([^/]+)/syncs)", "/api/v1/robots/{id}/syncs", get_syncs},
+      {"GET", R"(/api/v1/robots/([^/]+)/frame\.png)", "/api/v1/robots/{id}/frame.png",
+       get_frame_png},
+      {"GET", "/api/v1/cameras", "/api/v1/cameras", get_cameras},
+      {"GET", "/healthz", "/healthz", get_healthz},
+      {"GET", "/metrics", "/metrics", get_metrics},
+      {"GET", R"(/|/[A-Za-z0-9_.-]+)", "/", get_viewer},
+  };
+  return table;
+}
+
+std::string HttpServer::route_of(const std::string& path) {
+  for (const auto& r : compiled_routes())
+    if (std::regex_match(path, r.pattern)) return r.route->name;
+  return "other";
+}
+
+// cpp-httplib's request processing, fed by Connections instead of its own sockets
+class HttpServer::Router : public httplib::Server {
+ public:
+  bool serve(httplib::Stream& stream, bool close_connection, bool& connection_closed) {
+    return process_request(stream, close_connection, connection_closed, nullptr);
+  }
+  // cpp-httplib writes an answer's streamed content only while it has a listening socket (and
+  // stops at once when it has none: a stop cuts long answers short)
+  void set_listening(int fd) { svr_sock_ = fd; }
+};
+
 HttpServer::HttpServer(Service& service, Metrics& metrics, RenderPool* pool, HttpOptions options)
-    : service_(service),
-      metrics_(metrics),
-      pool_(pool),
-      options_(options),
-      server_(std::make_unique<httplib::Server>()) {
+    : options_(options),
+      context_{service, metrics, pool, options_},
+      router_(std::make_unique<Router>()),
+      connections_(std::make_unique<Connections>(
+          options_.connections,
+          [this](httplib::Stream& s, bool close, bool& closed) {
+            return router_->serve(s, close, closed);
+          },
+          metrics)) {
   install();
 }
 
@@ -119,69 +314,47 @@ HttpServer::~HttpServer() {
   stop();
 }
 
-std::string HttpServer::route_of(const std::string& path) {
-  static const std::string robots = "/api/v1/robots";
-  if (path == robots || path == robots + "/") return robots;
-  if (path.rfind(robots + "/", 0) == 0) {
-    const auto rest = path.substr(robots.size() + 1);
-    const auto slash = rest.find('/');
-    if (slash != std::string::npos) {
-      const auto tail = rest.substr(slash + 1);
-      if (tail == "sync" || tail == "state" || tail == "syncs" || tail == "frame.png")
-        return robots + "/{id}/" + tail;
-    }
-    return "other";
-  }
-  if (path == "/api/v1/cameras" || path == "/healthz" || path == "/metrics") return path;
-  if (viewer_asset(path) != nullptr) return "/";
-  return "other";
-}
-
 void HttpServer::install() {
-  auto& s = *server_;
-  s.new_task_queue = [n = options_.threads] { return new httplib::ThreadPool(n); };
-  s.set_payload_max_length(options_.max_body);
-  s.set_keep_alive_max_count(100000);
-  s.set_tcp_nodelay(true);  // small JSON answers go out at once, not after a delayed ACK
-  s.set_read_timeout(10, 0);
-  s.set_write_timeout(10, 0);
+  auto& s = *router_;
+  s.set_payload_max_length(options_.connections.max_body_bytes);
 
-  s.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+  // timing and metrics: by the route that took the request, else by its path
+  s.set_pre_routing_handler([](const Request&, Response&) {
     request_start = Clock::now();
+    request_route = nullptr;
     return httplib::Server::HandlerResponse::Unhandled;
   });
-  s.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
+  s.set_logger([this](const Request& req, const Response& res) {
     const double seconds =
         request_start == Clock::time_point{}
             ? 0.0
             : std::chrono::duration<double>(Clock::now() - request_start).count();
     request_start = Clock::time_point{};
-    metrics_.record_request(route_of(req.path), res.status, seconds);
+    context_.metrics.record_request(request_route != nullptr ? request_route : route_of(req.path),
+                                    res.status, seconds);
   });
   // cpp-httplib's own answers (404, 413, ...) and any handler's error without a body
-  s.set_error_handler(
-      httplib::Server::HandlerWithResponse([](const httplib::Request&, httplib::Response& res) {
-        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-        res.set_content(error_json(status_message(res.status)), "application/json");
-        return httplib::Server::HandlerResponse::Handled;
-      }));
-  s.set_exception_handler(
-      [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-        try {
-          std::rethrow_exception(ep);
-        } catch (const std::exception& e) {
-          fail(res, 500, std::string("internal error: ") + e.what());
-        } catch (...) {
-          fail(res, 500, "internal error");
-        }
-      });
+  s.set_error_handler(httplib::Server::HandlerWithResponse([](const Request&, Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    res.set_content(error_json(status_message(res.status)), "application/json");
+    return httplib::Server::HandlerResponse::Handled;
+  }));
+  s.set_exception_handler([](const Request&, Response& res, std::exception_ptr ep) {
+    try {
+      std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      fail(res, 500, std::string("internal error: ") + e.what());
+    } catch (...) {
+      fail(res, 500, "internal error");
+    }
+  });
 
-  // every handler's boundary: expected failures answer their status, anything else 500
-  using Body = std::function<void(const httplib::Request&, httplib::Response&)>;
-  const auto guarded = [](Body body) {
-    return [body = std::move(body)](const httplib::Request& req, httplib::Response& res) {
+  // every route, each handler guarded: expected failures answer their status, anything else 500
+  for (const Route& r : routes()) {
+    auto handler = [this, &r](const Request& req, Response& res) {
+      request_route = r.name;
       try {
-        body(req, res);
+        r.handler(context_, req, res);
       } catch (const ServiceError& e) {
         fail(res, e.status(), e.what());
       } catch (const Error& e) {
@@ -192,150 +365,23 @@ void HttpServer::install() {
         fail(res, 500, "internal error");
       }
     };
-  };
-
-  s.Post(R"(/api/v1/robots/([^/]+)/sync)", guarded([this](const auto& req, auto& res) {
-           const std::string id = req.matches[1].str();
-           if (!valid_robot_id(id))
-             throw ServiceError(
-                 400, "robot id '" + id.substr(0, 80) + "' does not match [A-Za-z0-9_-]{1,64}");
-           std::optional<std::string> token;
-           const std::string auth = req.get_header_value("Authorization");
-           if (auth.rfind("Bearer ", 0) == 0) token = auth.substr(7);
-           if (service_.requires_token() && !token)
-             throw ServiceError(401, "this server needs a sync token (Authorization: Bearer ..)");
-           const std::string type = req.get_header_value("Content-Type");
-           const std::string media = type.substr(0, type.find(';'));
-           if (media != "application/json")
-             throw ServiceError(
-                 415, "Content-Type: expected application/json, got '" + type.substr(0, 64) + "'");
-           const SyncResult r = service_.submit_sync(id, req.body, token, "http");
-           nlohmann::ordered_json j = {{"accepted", r.accepted},
-                                       {"reason", r.reason},
-                                       {"robot", r.message.robot},
-                                       {"stamp", r.message.stamp},
-                                       {"newest_stamp", r.newest_stamp}};
-           res.set_content(j.dump(), "application/json");
-         }));
-
-  s.Get(R"(/api/v1/robots/?)", guarded([this](const auto&, auto& res) {
-          res.set_content(service_.robots_json(), "application/json");
-        }));
-
-  s.Get(R"(/api/v1/robots/([^/]+)/state)", guarded([this](const auto& req, auto& res) {
-          const std::string predictor = predictor_param(req, false);
-          const Prediction p = service_.predict(req.matches[1].str(), number_param(req, "t"),
-                                                predictor == "pss", predictor == "extrapolation");
-          const auto& state = predictor == "pss" ? *p.pss : *p.extrapolation;
-          res.set_content(state_json(p, state, predictor).dump(), "application/json");
-        }));
-
-  s.Get(R"(/api/v1/robots/([^/]+)/syncs)", guarded([this](const auto& req, auto& res) {
-          res.set_content(service_.syncs_jsonl(req.matches[1].str(), number_param(req, "from"),
-                                               number_param(req, "to")),
-                          "application/x-ndjson");
-        }));
-
-  s.Get(R"(/api/v1/robots/([^/]+)/frame\.png)", guarded([this](const auto& req, auto& res) {
-          const World& world = service_.world();
-          const int width = size_param(req, "width", 640, options_.max_width);
-          const int height = size_param(req, "height", 480, options_.max_height);
-          const std::string predictor = predictor_param(req, true);
-          const std::string camera =
-              req.has_param("camera") ? req.get_param_value("camera") : default_camera(world);
-          const auto names = camera_names(world);
-          if (std::find(names.begin(), names.end(), camera) == names.end())
-            throw ServiceError(400, "camera: no camera '" + camera.substr(0, 64) + "'");
-          const Prediction p = service_.predict(req.matches[1].str(), number_param(req, "t"),
-                                                predictor != "extrapolation", predictor != "pss",
-                                                options_.frame_quantum);
-          if (pool_ == nullptr) throw ServiceError(503, "rendering is off in this server");
-          const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" +
-                                  fmt(p.sync.stamp) + "|" + fmt(p.t) + "|" + camera + "|" +
-                                  std::to_string(width) + "x" + std::to_string(height) + "|" +
-                                  predictor;
-          char etag[32];
-          std::snprintf(etag, sizeof etag, "\"%016zx\"", std::hash<std::string>{}(key));
-          res.set_header("ETag", etag);
-          res.set_header("Cache-Control", "no-cache");
-          res.set_header("X-PSS-Time", fmt(p.t));
-          if (req.get_header_value("If-None-Match") == etag) {
-            res.status = 304;
-            return;
-          }
-          auto frame = pool_->frame(key, [&] {
-            FrameJob job;
-            job.camera = camera;
-            job.width = width;
-            job.height = height;
-            if (p.pss) job.scene.robots.push_back({p.pss->pose, {1, 1, 1, 0}, false, "pss"});
-            if (p.extrapolation) {
-              if (p.pss)
-                job.scene.robots.push_back(ghost_robot(p.extrapolation->pose, 1, "extrapolation"));
-              else
-                job.scene.robots.push_back(
-                    {p.extrapolation->pose, {1, 1, 1, 0}, false, "extrapolation"});
-            }
-            job.scene.overlays.goal = p.sync.goal;
-            return job;
-          });
-          if (frame.wait_for(std::chrono::duration<double>(options_.frame_timeout)) !=
-              std::future_status::ready)
-            throw ServiceError(503, "the frame took too long");
-          // written straight from the cached buffer (no copy per response)
-          const PngPtr png = frame.get();
-          res.set_content_provider(
-              png->size(), "image/png",
-              [png](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-                return sink.write(reinterpret_cast<const char*>(png->data()) + offset, length);
-              });
-        }));
-
-  s.Get("/api/v1/cameras", guarded([this](const auto&, auto& res) {
-          const World& world = service_.world();
-          nlohmann::ordered_json cams = nlohmann::ordered_json::array();
-          for (const auto& c : world.cameras())
-            cams.push_back({{"name", c.name},
-                            {"builtin", false},
-                            {"position", {c.position.x(), c.position.y(), c.position.z()}},
-                            {"look_at", {c.look_at.x(), c.look_at.y(), c.look_at.z()}},
-                            {"fov_y", c.fov_y}});
-          for (const auto& name : builtin_cameras())
-            cams.push_back({{"name", name}, {"builtin", true}});
-          res.set_content(
-              nlohmann::ordered_json{{"cameras", cams}, {"default", default_camera(world)}}.dump(),
-              "application/json");
-        }));
-
-  s.Get("/healthz", guarded([this](const auto&, auto& res) {
-          const auto area = service_.world().area();
-          res.set_content(
-              nlohmann::ordered_json{
-                  {"status", "ok"},
-                  {"robots", service_.robot_ids().size()},
-                  {"world", service_.world().name()},
-                  {"area", {area.min().x(), area.min().y(), area.max().x(), area.max().y()}}}
-                  .dump(),
-              "application/json");
-        }));
-
-  s.Get("/metrics", guarded([this](const auto&, auto& res) {
-          res.set_content(metrics_.prometheus(), "text/plain; version=0.0.4");
-        }));
-
-  s.Get(R"(/|/[A-Za-z0-9_.-]+)", guarded([](const auto& req, auto& res) {
-          const ViewerAsset* asset = viewer_asset(req.path);
-          if (asset == nullptr) throw ServiceError(404, "not found");
-          res.set_content(std::string(asset->body), std::string(asset->content_type).c_str());
-        }));
+    const std::string method = r.method;
+    if (method == "GET")
+      s.Get(r.pattern, handler);
+    else if (method == "POST")
+      s.Post(r.pattern, handler);
+  }
 
   // a known path with the wrong method: 405 with the methods it takes; anything else 404
-  const auto other = guarded([](const auto& req, auto& res) {
-    const std::string route = route_of(req.path);
-    if (route == "other") throw ServiceError(404, "not found");
-    res.set_header("Allow", route.ends_with("/sync") ? "POST" : "GET");
-    throw ServiceError(405, req.method + " is not allowed on " + route);
-  });
+  const auto other = [](const Request& req, Response& res) {
+    std::string allow;
+    for (const auto& r : compiled_routes())
+      if (std::regex_match(req.path, r.pattern))
+        allow += (allow.empty() ? "" : ", ") + std::string(r.route->method);
+    if (allow.empty()) return fail(res, 404, "not found");
+    res.set_header("Allow", allow);
+    fail(res, 405, req.method + " is not allowed on " + route_of(req.path));
+  };
   s.Get(".*", other);
   s.Post(".*", other);
   s.Put(".*", other);
@@ -345,20 +391,17 @@ void HttpServer::install() {
 }
 
 int HttpServer::bind(const std::string& host, int port) {
-  const int bound = port == 0 ? server_->bind_to_any_port(host.c_str())
-                              : (server_->bind_to_port(host.c_str(), port) ? port : -1);
-  if (bound <= 0)
-    throw Error("--bind/--port: cannot listen on " + host + ":" + std::to_string(port));
-  return bound;
+  return connections_->bind(host, port);
 }
 
 void HttpServer::start() {
-  thread_ = std::thread([this] { server_->listen_after_bind(); });
+  router_->set_listening(connections_->listening());
+  connections_->start();
 }
 
 void HttpServer::stop() {
-  if (server_) server_->stop();
-  if (thread_.joinable()) thread_.join();
+  if (router_) router_->set_listening(-1);
+  if (connections_) connections_->stop();
 }
 
 }  // namespace pss

@@ -1,17 +1,11 @@
 // Prometheus text metrics of the service (see metrics.hpp).
 #include "pss/server/metrics.hpp"
 
-#include <cstdio>
+#include "format.hpp"
 
 namespace pss {
 
 namespace {
-
-std::string number(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
 
 const char* outcome_name(SyncOutcome o) {
   switch (o) {
@@ -43,12 +37,12 @@ void Histogram::write(std::string& out, const std::string& name, const std::stri
   std::uint64_t cumulative = 0;
   for (std::size_t i = 0; i < kBounds.size(); ++i) {
     cumulative += buckets_[i];
-    out += name + "_bucket{" + labels + sep + "le=\"" + number(kBounds[i]) + "\"} " +
+    out += name + "_bucket{" + labels + sep + "le=\"" + format_exact(kBounds[i]) + "\"} " +
            std::to_string(cumulative) + "\n";
   }
   out += name + "_bucket{" + labels + sep + "le=\"+Inf\"} " + std::to_string(count_) + "\n";
   const std::string braces = labels.empty() ? "" : "{" + labels + "}";
-  out += name + "_sum" + braces + " " + number(sum_) + "\n";
+  out += name + "_sum" + braces + " " + format_exact(sum_) + "\n";
   out += name + "_count" + braces + " " + std::to_string(count_) + "\n";
 }
 
@@ -84,8 +78,30 @@ void Metrics::count_render_rejected() {
 }
 
 void Metrics::set_queue_depth(std::function<std::size_t()> depth) {
-  const std::lock_guard lock(mutex_);
+  const std::unique_lock lock(gauges_mutex_);
   queue_depth_ = std::move(depth);
+}
+
+void Metrics::set_gauge(const std::string& name, const std::string& help,
+                        std::function<double()> value) {
+  const std::unique_lock lock(gauges_mutex_);
+  if (value)
+    gauges_[name] = {help, std::move(value)};
+  else
+    gauges_.erase(name);
+}
+
+void Metrics::add_counter(const std::string& name, const std::string& help, std::uint64_t n) {
+  const std::lock_guard lock(mutex_);
+  auto& c = counters_[name];
+  if (c.first.empty()) c.first = help;
+  c.second += n;
+}
+
+std::uint64_t Metrics::counter(const std::string& name) const {
+  const std::lock_guard lock(mutex_);
+  const auto it = counters_.find(name);
+  return it == counters_.end() ? 0 : it->second.second;
 }
 
 std::uint64_t Metrics::requests(std::string_view route, int status) const {
@@ -106,6 +122,18 @@ std::uint64_t Metrics::bad_datagrams() const {
 }
 
 std::string Metrics::prometheus() const {
+  // the gauges first, without the counters' lock: they may take locks of their own (a session's)
+  // that are held while counting
+  std::string gauges;
+  std::size_t queue_depth = 0;
+  {
+    const std::shared_lock lock(gauges_mutex_);
+    queue_depth = queue_depth_ ? queue_depth_() : 0;
+    for (const auto& [name, g] : gauges_) {
+      gauges += "# HELP " + name + " " + g.first + "\n# TYPE " + name + " gauge\n";
+      gauges += name + " " + format_exact(g.second()) + "\n";
+    }
+  }
   const std::lock_guard lock(mutex_);
   std::string out;
   out += "# HELP pss_http_requests_total HTTP requests by route and status.\n";
@@ -127,7 +155,7 @@ std::string Metrics::prometheus() const {
   out += "pss_udp_bad_datagrams_total " + std::to_string(bad_datagrams_) + "\n";
   out += "# HELP pss_render_queue_depth Render jobs waiting for a worker.\n";
   out += "# TYPE pss_render_queue_depth gauge\n";
-  out += "pss_render_queue_depth " + std::to_string(queue_depth_ ? queue_depth_() : 0) + "\n";
+  out += "pss_render_queue_depth " + std::to_string(queue_depth) + "\n";
   out += "# HELP pss_render_rejected_total Frame requests answered 503 (queue full).\n";
   out += "# TYPE pss_render_rejected_total counter\n";
   out += "pss_render_rejected_total " + std::to_string(render_rejected_) + "\n";
@@ -138,7 +166,11 @@ std::string Metrics::prometheus() const {
   out += "# HELP pss_frame_seconds Time to render and encode one frame.\n";
   out += "# TYPE pss_frame_seconds histogram\n";
   frame_time_.write(out, "pss_frame_seconds", "");
-  return out;
+  for (const auto& [name, c] : counters_) {
+    out += "# HELP " + name + " " + c.first + "\n# TYPE " + name + " counter\n";
+    out += name + " " + std::to_string(c.second) + "\n";
+  }
+  return out + gauges;
 }
 
 }  // namespace pss

@@ -4,6 +4,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <new>
 
@@ -39,35 +40,21 @@ template struct MappedAllocator<std::uint8_t>;
 
 PngPtr FrameCache::get(const std::string& key) {
   const std::lock_guard lock(mutex_);
-  const auto it = index_.find(key);
-  if (it == index_.end()) return nullptr;
-  lru_.splice(lru_.begin(), lru_, it->second);
-  return it->second->second;
+  const PngPtr* png = lru_.get(key);
+  return png == nullptr ? nullptr : *png;
 }
 
 void FrameCache::put(const std::string& key, PngPtr png) {
   const std::lock_guard lock(mutex_);
   const std::size_t size = png->size() + key.size();
   if (size > capacity_) return;
-  if (const auto it = index_.find(key); it != index_.end()) {
-    bytes_ -= it->second->second->size() + key.size();
-    lru_.erase(it->second);
-    index_.erase(it);
-  }
-  lru_.emplace_front(key, std::move(png));
-  index_[key] = lru_.begin();
-  bytes_ += size;
-  while (bytes_ > capacity_) {
-    const auto& last = lru_.back();
-    bytes_ -= last.second->size() + last.first.size();
-    index_.erase(last.first);
-    lru_.pop_back();
-  }
+  lru_.put(key, std::move(png), size);
+  lru_.shrink_to(capacity_);
 }
 
 std::size_t FrameCache::bytes() const {
   const std::lock_guard lock(mutex_);
-  return bytes_;
+  return lru_.cost();
 }
 
 std::size_t FrameCache::entries() const {
@@ -109,16 +96,19 @@ RenderPool::~RenderPool() {
   }
   wake_.notify_all();
   for (auto& w : workers_) w.join();
-  for (auto& p : queue_) p.promise.set_exception(std::make_exception_ptr(Error("server stopping")));
+  for (auto& [client, queue] : queues_)
+    for (auto& p : queue)
+      p.promise.set_exception(std::make_exception_ptr(Error("server stopping")));
 }
 
 std::size_t RenderPool::queue_depth() const {
   const std::lock_guard lock(mutex_);
-  return queue_.size();
+  return waiting_;
 }
 
 std::shared_future<PngPtr> RenderPool::frame(const std::string& key,
-                                             const std::function<FrameJob()>& job) {
+                                             const std::function<FrameJob()>& job,
+                                             const std::string& client) {
   if (PngPtr png = cache_.get(key)) {
     metrics_.count_frame_cache(true);
     std::promise<PngPtr> ready;
@@ -128,15 +118,24 @@ std::shared_future<PngPtr> RenderPool::frame(const std::string& key,
   metrics_.count_frame_cache(false);
   std::unique_lock lock(mutex_);
   if (const auto it = in_flight_.find(key); it != in_flight_.end()) return it->second;
-  if (queue_.size() >= options_.queue_capacity) {
+  // the queue's capacity, and the client's share of it
+  const std::size_t share = std::max<std::size_t>(1, options_.queue_capacity / 4);
+  auto& queue = queues_[client];
+  if (waiting_ >= options_.queue_capacity || queue.size() >= share) {
+    const bool mine = queue.size() >= share;
+    if (queue.empty()) queues_.erase(client);
     lock.unlock();
     metrics_.count_render_rejected();
-    throw ServiceError(503, "the render queue is full; retry shortly");
+    throw ServiceError(503, mine ? "this client has " + std::to_string(share) +
+                                       " frames waiting already; retry shortly"
+                                 : std::string("the render queue is full; retry shortly"));
   }
   Pending pending{key, job(), {}};
   auto future = pending.promise.get_future().share();
   in_flight_.emplace(key, future);
-  queue_.push_back(std::move(pending));
+  if (queue.empty()) turns_.push_back(client);
+  queue.push_back(std::move(pending));
+  ++waiting_;
   lock.unlock();
   wake_.notify_one();
   return future;
@@ -153,10 +152,19 @@ void RenderPool::work(std::promise<void> started) {
   }
   for (;;) {
     std::unique_lock lock(mutex_);
-    wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+    wake_.wait(lock, [&] { return stopping_ || waiting_ > 0; });
     if (stopping_) return;
-    Pending p = std::move(queue_.front());
-    queue_.pop_front();
+    // the next client's oldest job; the client goes to the back of the line
+    const std::string client = std::move(turns_.front());
+    turns_.pop_front();
+    auto& queue = queues_.at(client);
+    Pending p = std::move(queue.front());
+    queue.pop_front();
+    --waiting_;
+    if (queue.empty())
+      queues_.erase(client);
+    else
+      turns_.push_back(client);
     lock.unlock();
 
     // draw, encode, cache, then let the waiting requests go

@@ -1,18 +1,14 @@
-// Robot sessions, sync validation and the per-robot sync logs (see service.hpp).
+// Robot sessions, sync validation and eviction (see service.hpp).
 #include "pss/server/service.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
-#include <charconv>
 #include <chrono>
 #include <cmath>
-#include <cstring>
-#include <list>
+#include <deque>
+#include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "format.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/world.hpp"
 #include "pss/server/metrics.hpp"
@@ -21,15 +17,7 @@ namespace pss {
 
 namespace {
 
-// syncs replayed into the predictors (on reload, and when they catch up): PssPredictor learns
-// from its 256 most recent (PssParams::history)
-constexpr std::size_t kReplayOnReload = 256;
-
-std::string fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+using SteadyClock = std::chrono::steady_clock;
 
 // compares without leaking where the first difference is
 bool same_token(std::string_view a, std::string_view b) {
@@ -41,85 +29,55 @@ bool same_token(std::string_view a, std::string_view b) {
 
 void check_limit(double value, double limit, const char* field) {
   if (std::abs(value) > limit)
-    throw ServiceError(400, std::string(field) + ": |" + fmt(value) + "| exceeds " + fmt(limit));
+    throw ServiceError(
+        400, std::string(field) + ": |" + format_exact(value) + "| exceeds " + format_exact(limit));
 }
 
-void write_all(int fd, const std::string& text, const std::filesystem::path& path) {
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0)
-      throw ServiceError(503, path.string() + ": cannot append the sync: " + std::strerror(errno));
-    done += static_cast<std::size_t>(n);
-  }
+ServiceError bad_id(std::string_view what, std::string_view id) {
+  return ServiceError(400, std::string(what) + "'" + std::string(id.substr(0, 80)) +
+                               "' does not match [A-Za-z0-9_-]{1,64}");
+}
+
+void push_bounded(std::deque<SyncMessage>& q, const SyncMessage& m, std::size_t limit) {
+  q.push_back(m);
+  while (q.size() > limit) q.pop_front();
+}
+
+// takes the syncs into a predictor as if it had sync()ed each: learn() all but the newest,
+// then sync() the newest (the only one that plans)
+void feed(Predictor& p, const std::vector<SyncMessage>& syncs) {
+  if (syncs.empty()) return;
+  for (std::size_t i = 0; i + 1 < syncs.size(); ++i) p.learn(syncs[i]);
+  p.sync(syncs.back());
 }
 
 }  // namespace
 
-double parse_query_number(std::string_view text, std::string_view what) {
-  double v = 0.0;
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, v);
-  if (text.empty() || ec != std::errc() || ptr != end || !std::isfinite(v))
-    throw ServiceError(400, std::string(what) + ": expected a finite number, got '" +
-                                std::string(text.substr(0, 64)) + "'");
-  return v;
-}
-
 struct Service::Session {
+  explicit Session(std::string i) : id(std::move(i)) {}
+  const std::string id;
+
+  // the state lock: held for short sections only
   std::mutex mutex;
-  std::string id;
   std::optional<SyncMessage> newest;
-  // PSS holds its rollout and the goal's value function (megabytes on a big map), so only the
-  // most recently asked robots keep one (Service::live_); it is rebuilt, identically, from
-  // `recent` when needed: PssPredictor learns from its 256 most recent syncs only
-  std::unique_ptr<Predictor> pss, extrapolation;
-  std::deque<SyncMessage> recent;      // the newest accepted syncs, at most kReplayOnReload
-  std::size_t pss_unseen = 0;          // how many of `recent` the PSS predictor has not seen
-  std::list<Session*>::iterator live;  // valid while this session is in Service::live_
-  bool is_live = false;
+  std::deque<SyncMessage> recent;   // the newest accepted syncs, at most the learning window
+  bool recent_loaded = true;        // false: evicted; `recent` holds only syncs since then
   std::deque<SyncMessage> history;  // without a data dir: the most recent accepted syncs
-  int fd = -1;                      // the append-only log, opened on the first accepted sync
   std::uint64_t accepted = 0, older = 0, duplicate = 0;
+  SteadyClock::time_point last_used = SteadyClock::now();
+  bool removed = false;  // forgotten (no data dir): a sync must find or make another session
 
-  ~Session() {
-    if (fd >= 0) {
-      ::fsync(fd);
-      ::close(fd);
-    }
-  }
+  // the predictor lock: held while they roll out
+  std::mutex predictor_mutex;
+  std::unique_ptr<Predictor> pss, extrapolation;
+  std::uint64_t pss_seen = 0, extrapolation_seen = 0;  // the `accepted` count each has taken
 
-  static void push(std::deque<SyncMessage>& q, const SyncMessage& m, std::size_t limit) {
-    q.push_back(m);
-    while (q.size() > limit) q.pop_front();
-  }
-
-  void apply(const SyncMessage& m, std::size_t memory_history) {
+  void apply(const SyncMessage& m, std::size_t window, std::size_t memory_history) {
     newest = m;
     ++accepted;
-    push(recent, m, kReplayOnReload);
-    pss_unseen = std::min(pss_unseen + 1, recent.size());
-    extrapolation_stale = true;
-    if (memory_history > 0) push(history, m, memory_history);
+    push_bounded(recent, m, window);
+    if (memory_history > 0) push_bounded(history, m, memory_history);
   }
-
-  // the predictors, caught up with the accepted syncs (built when there is none)
-  Predictor& pss_predictor(const World& world, const ValueIterationPlanner& planner) {
-    if (!pss) {
-      pss = make_predictor("pss", world, planner);
-      pss_unseen = recent.size();
-    }
-    for (std::size_t i = recent.size() - pss_unseen; i < recent.size(); ++i) pss->sync(recent[i]);
-    pss_unseen = 0;
-    return *pss;
-  }
-  Predictor& extrapolation_predictor() {
-    if (extrapolation_stale) extrapolation->sync(*newest);  // it needs only the newest
-    extrapolation_stale = false;
-    return *extrapolation;
-  }
-  bool extrapolation_stale = false;
 };
 
 Service::Service(const World& world, const ValueIterationPlanner& planner, ServiceOptions options,
@@ -131,69 +89,74 @@ Service::Service(const World& world, const ValueIterationPlanner& planner, Servi
           .count();
     };
   }
+  window_ = std::max<std::size_t>(1, make_predictor("pss", world_, planner_)->learning_window());
   if (!options_.data_dir.empty()) {
     options_.memory_history = 0;  // the log on disk answers syncs?from=&to=
-    std::error_code ec;
-    std::filesystem::create_directories(options_.data_dir / "robots", ec);
-    if (ec)
-      throw Error("--data-dir: cannot create '" + (options_.data_dir / "robots").string() +
-                  "': " + ec.message());
+    store_ = std::make_unique<SyncStore>(options_.data_dir / "robots", options_.log_max_bytes);
     reload();
   }
+  metrics_.set_gauge("pss_robots", "Robots the service knows.",
+                     [this] { return static_cast<double>(robot_ids().size()); });
+  metrics_.set_gauge("pss_robots_in_memory", "Robots whose syncs and predictors are in memory.",
+                     [this] { return static_cast<double>(robots_in_memory()); });
+  if (options_.idle_evict > 0.0) evict_thread_ = std::thread([this] { run_evictions(); });
 }
 
-Service::~Service() = default;
+Service::~Service() {
+  {
+    const std::lock_guard lock(evict_mutex_);
+    stopping_ = true;
+  }
+  evict_wake_.notify_all();
+  if (evict_thread_.joinable()) evict_thread_.join();
+  metrics_.set_gauge("pss_robots", "", nullptr);
+  metrics_.set_gauge("pss_robots_in_memory", "", nullptr);
+  if (store_) store_->flush();
+}
 
 double Service::now() const {
   return options_.clock() + options_.clock_offset;
 }
 
-std::filesystem::path Service::log_path(const std::string& id) const {
-  // valid_robot_id admits only [A-Za-z0-9_-]: the name cannot leave the robots folder
-  return options_.data_dir / "robots" / (id + ".jsonl");
+void Service::reload() {
+  // each robot's newest sync (a future stamp there would freeze it: such lines are passed over)
+  const double max_stamp = now() + options_.max_future;
+  for (const auto& id : store_->robots()) {
+    auto newest = store_->tail(id, 1, max_stamp);
+    if (newest.empty()) continue;
+    auto session = std::make_shared<Session>(id);
+    session->newest = std::move(newest.back());
+    session->newest->robot = id;
+    session->recent_loaded = false;
+    sessions_.emplace(id, std::move(session));
+  }
 }
 
-void Service::reload() {
-  const auto dir = options_.data_dir / "robots";
-  std::vector<std::filesystem::path> files;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    const auto& p = entry.path();
-    if (entry.is_regular_file() && p.extension() == ".jsonl" && valid_robot_id(p.stem().string()))
-      files.push_back(p);
+void Service::load_recent(Session& s) {
+  // read outside the state lock (syncs go on meanwhile), then merged with those since
+  std::vector<SyncMessage> tail;
+  if (store_) tail = store_->tail(s.id, window_, now() + options_.max_future);
+  const std::lock_guard lock(s.mutex);
+  if (s.recent_loaded) return;
+  std::deque<SyncMessage> merged;
+  for (auto& m : tail) {
+    m.robot = s.id;
+    merged.push_back(std::move(m));
   }
-  std::sort(files.begin(), files.end());
-  for (const auto& path : files) {
-    std::size_t skipped = 0;  // a line torn by a crash is skipped, not fatal
-    const auto messages = read_sync_log(path, &skipped);
-    auto session = std::make_unique<Session>();
-    session->id = path.stem().string();
-    session->extrapolation = make_predictor("extrapolation", world_, planner_);
-    std::vector<const SyncMessage*> kept;
-    for (const auto& m : messages) {
-      if (kept.empty() || m.stamp > kept.back()->stamp) kept.push_back(&m);
-    }
-    if (kept.empty()) continue;
-    const std::size_t first = kept.size() > kReplayOnReload ? kept.size() - kReplayOnReload : 0;
-    for (std::size_t i = first; i < kept.size(); ++i) {
-      SyncMessage m = *kept[i];
-      m.robot = session->id;
-      session->apply(m, 0);
-    }
-    session->accepted = kept.size();
-    sessions_.emplace(session->id, std::move(session));
-  }
+  for (const auto& m : s.recent)
+    if (merged.empty() || m.stamp > merged.back().stamp) merged.push_back(m);
+  // the newest is always there (a log that lost it, or none at all)
+  if (s.newest && (merged.empty() || merged.back().stamp < s.newest->stamp))
+    merged.push_back(*s.newest);
+  while (merged.size() > window_) merged.pop_front();
+  s.recent = std::move(merged);
+  s.recent_loaded = true;
 }
 
 SyncMessage Service::validate(std::string_view body) const {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(body.begin(), body.end());
-  } catch (const std::exception& e) {
-    throw ServiceError(400, std::string("malformed JSON: ") + e.what());
-  }
   SyncMessage m;
   try {
-    m = parse_sync(j);
+    m = parse_sync(body);
   } catch (const std::exception& e) {
     throw ServiceError(400, e.what());
   }
@@ -203,13 +166,14 @@ SyncMessage Service::validate(std::string_view body) const {
     return x >= area.min().x() && x <= area.max().x() && y >= area.min().y() && y <= area.max().y();
   };
   if (!inside(m.pose.x, m.pose.y))
-    throw ServiceError(400, "pose: (" + fmt(m.pose.x) + ", " + fmt(m.pose.y) +
-                                ") lies outside the world [" + fmt(area.min().x()) + ", " +
-                                fmt(area.max().x()) + "] x [" + fmt(area.min().y()) + ", " +
-                                fmt(area.max().y()) + "]");
+    throw ServiceError(400, "pose: (" + format_exact(m.pose.x) + ", " + format_exact(m.pose.y) +
+                                ") lies outside the world [" + format_exact(area.min().x()) + ", " +
+                                format_exact(area.max().x()) + "] x [" +
+                                format_exact(area.min().y()) + ", " + format_exact(area.max().y()) +
+                                "]");
   if (m.goal && !inside(m.goal->x(), m.goal->y()))
-    throw ServiceError(
-        400, "goal: (" + fmt(m.goal->x()) + ", " + fmt(m.goal->y()) + ") lies outside the world");
+    throw ServiceError(400, "goal: (" + format_exact(m.goal->x()) + ", " +
+                                format_exact(m.goal->y()) + ") lies outside the world");
   // the robot's limits, with room for odometry noise and sloppy senders
   const DriveLimits& l = world_.robot().limits;
   const double k = options_.limit_factor;
@@ -220,76 +184,69 @@ SyncMessage Service::validate(std::string_view body) const {
   return m;
 }
 
-Service::Session* Service::find(std::string_view robot) const {
-  if (!valid_robot_id(robot))
-    throw ServiceError(400, "robot id '" + std::string(robot.substr(0, 80)) +
-                                "' does not match [A-Za-z0-9_-]{1,64}");
+Service::SessionPtr Service::find(std::string_view robot) const {
+  if (!valid_robot_id(robot)) throw bad_id("robot id ", robot);
   const std::shared_lock lock(sessions_mutex_);
   const auto it = sessions_.find(robot);
-  return it == sessions_.end() ? nullptr : it->second.get();
+  return it == sessions_.end() ? nullptr : it->second;
 }
 
-Service::Session& Service::session_for_sync(const std::string& id) {
-  if (Session* s = find(id)) return *s;
+Service::SessionPtr Service::session_for_sync(const std::string& id) {
+  if (SessionPtr s = find(id)) return s;
   const std::unique_lock lock(sessions_mutex_);
-  if (const auto it = sessions_.find(id); it != sessions_.end()) return *it->second;
+  if (const auto it = sessions_.find(id); it != sessions_.end()) return it->second;
   if (sessions_.size() >= options_.max_robots)
     throw ServiceError(503, "too many robots (" + std::to_string(options_.max_robots) + ")");
-  auto session = std::make_unique<Session>();
-  session->id = id;
-  session->extrapolation = make_predictor("extrapolation", world_, planner_);
-  return *sessions_.emplace(id, std::move(session)).first->second;
+  return sessions_.emplace(id, std::make_shared<Session>(id)).first->second;
 }
 
 SyncResult Service::submit_sync(std::string_view robot, std::string_view body,
                                 std::optional<std::string_view> token, std::string_view transport) {
   try {
-    if (!robot.empty() && !valid_robot_id(robot))
-      throw ServiceError(400, "robot id '" + std::string(robot.substr(0, 80)) +
-                                  "' does not match [A-Za-z0-9_-]{1,64}");
+    // who sends, and what
+    if (!robot.empty() && !valid_robot_id(robot)) throw bad_id("robot id ", robot);
     if (options_.sync_token && (!token || !same_token(*token, *options_.sync_token)))
       throw ServiceError(401, token ? "wrong sync token" : "this server needs a sync token");
     SyncMessage m = validate(body);
     if (robot.empty()) {
       if (m.robot.empty()) throw ServiceError(400, "robot: the message names no robot");
-      if (!valid_robot_id(m.robot))
-        throw ServiceError(
-            400, "robot: '" + m.robot.substr(0, 80) + "' does not match [A-Za-z0-9_-]{1,64}");
     } else if (!m.robot.empty() && m.robot != robot) {
       throw ServiceError(400, "robot: the message names '" + m.robot.substr(0, 80) +
                                   "' but was sent for '" + std::string(robot) + "'");
     } else {
       m.robot = std::string(robot);
     }
+    // one bad clock must not freeze the robot
+    const double clock = now();
+    if (m.stamp > clock + options_.max_future)
+      throw ServiceError(400, "stamp: " + format_exact(m.stamp) + " lies more than " +
+                                  format_exact(options_.max_future) +
+                                  " s ahead of the server's clock (" + format_exact(clock) + ")");
 
-    Session& s = session_for_sync(m.robot);
-    const std::lock_guard lock(s.mutex);
-    SyncResult result;
-    result.message = m;
-    if (s.newest && m.stamp <= s.newest->stamp) {
-      const bool duplicate = m.stamp == s.newest->stamp;
-      ++(duplicate ? s.duplicate : s.older);
-      result.reason = duplicate ? "duplicate" : "older";
-      result.newest_stamp = s.newest->stamp;
-      metrics_.count_sync(transport, SyncOutcome::stale);
+    // the newest wins; an accepted one is logged before the reply
+    for (;;) {
+      const SessionPtr s = session_for_sync(m.robot);
+      const std::lock_guard lock(s->mutex);
+      if (s->removed) continue;  // forgotten meanwhile: a new session takes it
+      s->last_used = SteadyClock::now();
+      SyncResult result;
+      result.message = m;
+      if (s->newest && m.stamp <= s->newest->stamp) {
+        const bool duplicate = m.stamp == s->newest->stamp;
+        ++(duplicate ? s->duplicate : s->older);
+        result.reason = duplicate ? "duplicate" : "older";
+        result.newest_stamp = s->newest->stamp;
+        metrics_.count_sync(transport, SyncOutcome::stale);
+        return result;
+      }
+      if (store_) store_->append(s->id, to_json(m).dump());
+      s->apply(m, window_, options_.memory_history);
+      result.accepted = true;
+      result.reason = "accepted";
+      result.newest_stamp = m.stamp;
+      metrics_.count_sync(transport, SyncOutcome::accepted);
       return result;
     }
-    if (!options_.data_dir.empty()) {
-      const auto path = log_path(s.id);
-      if (s.fd < 0) {
-        s.fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
-        if (s.fd < 0)
-          throw ServiceError(503,
-                             path.string() + ": cannot open the sync log: " + std::strerror(errno));
-      }
-      write_all(s.fd, to_json(m).dump() + "\n", path);
-    }
-    s.apply(m, options_.memory_history);
-    result.accepted = true;
-    result.reason = "accepted";
-    result.newest_stamp = m.stamp;
-    metrics_.count_sync(transport, SyncOutcome::accepted);
-    return result;
   } catch (const ServiceError& e) {
     if (e.status() != 503) metrics_.count_sync(transport, SyncOutcome::refused);
     throw;
@@ -298,20 +255,42 @@ SyncResult Service::submit_sync(std::string_view robot, std::string_view body,
 
 Prediction Service::predict(std::string_view robot, std::optional<double> t, bool want_pss,
                             bool want_extrapolation, double quantum) {
-  Session* s = find(robot);
+  const SessionPtr s = find(robot);
   if (s == nullptr) throw ServiceError(404, "no robot '" + std::string(robot) + "'");
-  std::unique_lock lock(s->mutex);
-  if (!s->newest) throw ServiceError(404, "no sync from robot '" + std::string(robot) + "' yet");
+  // viewers of this robot wait for each other here, syncs never do
+  std::unique_lock predictor_lock(s->predictor_mutex);
+  if (want_pss && !s->recent_loaded) load_recent(*s);
+
+  // what the predictors have not seen yet, copied out under the state lock
   Prediction p;
-  p.robot = s->id;
-  p.sync = *s->newest;
-  p.generation = s->accepted;
+  std::vector<SyncMessage> pss_feed, extrapolation_feed;
+  bool rebuild_pss = false;
+  {
+    const std::lock_guard lock(s->mutex);
+    if (!s->newest) throw ServiceError(404, "no sync from robot '" + std::string(robot) + "' yet");
+    s->last_used = SteadyClock::now();
+    p.robot = s->id;
+    p.sync = *s->newest;
+    p.generation = s->accepted;
+    if (want_pss) {
+      // caught up from the unseen syncs while they are all in the window, else rebuilt from it
+      const std::uint64_t unseen = s->accepted - s->pss_seen;
+      rebuild_pss = !s->pss || unseen > s->recent.size();
+      const std::size_t n = rebuild_pss ? s->recent.size() : static_cast<std::size_t>(unseen);
+      pss_feed.assign(s->recent.end() - static_cast<std::ptrdiff_t>(n), s->recent.end());
+    }
+    if (want_extrapolation && (!s->extrapolation || s->extrapolation_seen != s->accepted))
+      extrapolation_feed.push_back(*s->newest);  // it needs only the newest
+  }
+
+  // the time asked for, within the horizon of the newest sync
   const double stamp = p.sync.stamp, horizon = options_.max_horizon;
   if (t) {
     if (!std::isfinite(*t)) throw ServiceError(400, "t: expected a finite number");
     if (!(std::abs(*t - stamp) <= horizon))
-      throw ServiceError(400, "t: " + fmt(*t) + " lies more than " + fmt(horizon) +
-                                  " s from the newest sync (stamp " + fmt(stamp) + ")");
+      throw ServiceError(400, "t: " + format_exact(*t) + " lies more than " +
+                                  format_exact(horizon) + " s from the newest sync (stamp " +
+                                  format_exact(stamp) + ")");
     p.requested_t = p.t = *t;
   } else {
     p.requested_t = now();
@@ -320,33 +299,94 @@ Prediction Service::predict(std::string_view robot, std::optional<double> t, boo
     if (stamp - p.t > horizon) p.t = stamp - horizon, p.clamped = true;
   }
   if (quantum > 0.0) p.t = stamp + std::round((p.t - stamp) / quantum) * quantum;
-  if (want_pss) p.pss = s->pss_predictor(world_, planner_).predict(p.t);
-  if (want_extrapolation) p.extrapolation = s->extrapolation_predictor().predict(p.t);
-  lock.unlock();
+
+  // catch up and roll out, under the predictor lock only
+  if (want_pss) {
+    if (rebuild_pss) s->pss = make_predictor("pss", world_, planner_);
+    feed(*s->pss, pss_feed);
+    s->pss_seen = p.generation;
+    p.pss = s->pss->predict(p.t);
+  }
+  if (want_extrapolation) {
+    if (!s->extrapolation) s->extrapolation = make_predictor("extrapolation", world_, planner_);
+    feed(*s->extrapolation, extrapolation_feed);
+    s->extrapolation_seen = p.generation;
+    p.extrapolation = s->extrapolation->predict(p.t);
+  }
+  predictor_lock.unlock();
   if (want_pss) keep_live(s);
   return p;
 }
 
-void Service::keep_live(Session* s) {
-  std::vector<Session*> evicted;
+void Service::keep_live(const SessionPtr& s) {
+  std::vector<SessionPtr> evicted;
   {
     const std::lock_guard lock(live_mutex_);
-    if (s->is_live) live_.erase(s->live);
-    live_.push_front(s);
-    s->live = live_.begin();
-    s->is_live = true;
+    live_.put(s->id, s, 1);
     while (live_.size() > options_.live_predictors) {
-      Session* last = live_.back();
-      last->is_live = false;
-      live_.pop_back();
-      evicted.push_back(last);
+      if (auto last = live_.pop_oldest()->value.lock()) evicted.push_back(std::move(last));
     }
   }
-  // outside live_mutex_ (a session's mutex is never taken inside it); a session asked for again
-  // meanwhile just rebuilds its predictor, with the same answers
-  for (Session* e : evicted) {
-    const std::lock_guard lock(e->mutex);
-    e->pss.reset();
+  // outside live_mutex_; a robot whose viewer is rolling out right now keeps its predictor (it
+  // is in use) until it is evicted again or goes idle
+  for (const SessionPtr& e : evicted) {
+    const std::unique_lock lock(e->predictor_mutex, std::try_to_lock);
+    if (lock.owns_lock()) e->pss.reset();
+  }
+}
+
+std::size_t Service::evict_idle() {
+  const auto idle = std::chrono::duration_cast<SteadyClock::duration>(
+      std::chrono::duration<double>(options_.idle_evict));
+  std::vector<SessionPtr> all;
+  {
+    const std::shared_lock lock(sessions_mutex_);
+    for (const auto& [id, s] : sessions_) all.push_back(s);
+  }
+  std::size_t evicted = 0;
+  std::vector<std::string> forget;
+  for (const SessionPtr& s : all) {
+    // a robot in use is not idle; its predictors, recent syncs and history go
+    const std::unique_lock predictor_lock(s->predictor_mutex, std::try_to_lock);
+    if (!predictor_lock.owns_lock()) continue;
+    const std::lock_guard lock(s->mutex);
+    const bool holds =
+        s->pss || s->extrapolation || s->recent_loaded || !s->recent.empty() || !s->history.empty();
+    if (!holds || SteadyClock::now() - s->last_used < idle) continue;
+    s->pss.reset();
+    s->extrapolation.reset();
+    std::deque<SyncMessage>().swap(s->recent);
+    std::deque<SyncMessage>().swap(s->history);
+    s->recent_loaded = false;
+    ++evicted;
+    if (!store_) forget.push_back(s->id);  // nothing to come back from
+  }
+  // without a data directory an idle robot is forgotten
+  if (!forget.empty()) {
+    const std::unique_lock lock(sessions_mutex_);
+    for (const auto& id : forget) {
+      const auto it = sessions_.find(id);
+      if (it == sessions_.end()) continue;
+      const std::lock_guard session_lock(it->second->mutex);
+      if (SteadyClock::now() - it->second->last_used < idle) continue;  // used again meanwhile
+      it->second->removed = true;
+      sessions_.erase(it);
+    }
+  }
+  if (evicted > 0)
+    metrics_.add_counter("pss_robots_evicted_total", "Idle robots evicted from memory.", evicted);
+  return evicted;
+}
+
+void Service::run_evictions() {
+  // a few sweeps per eviction period, at most one a second
+  const auto period =
+      std::chrono::duration<double>(std::clamp(options_.idle_evict / 4.0, 0.05, 1.0));
+  std::unique_lock lock(evict_mutex_);
+  while (!evict_wake_.wait_for(lock, period, [this] { return stopping_; })) {
+    lock.unlock();
+    evict_idle();
+    lock.lock();
   }
 }
 
@@ -357,45 +397,75 @@ std::vector<std::string> Service::robot_ids() const {
   return ids;
 }
 
+std::size_t Service::robots_in_memory() const {
+  std::vector<SessionPtr> all;
+  {
+    const std::shared_lock lock(sessions_mutex_);
+    for (const auto& [id, s] : sessions_) all.push_back(s);
+  }
+  std::size_t n = 0;
+  for (const SessionPtr& s : all) {
+    const std::lock_guard lock(s->mutex);
+    n += s->recent_loaded ? 1 : 0;
+  }
+  return n;
+}
+
 std::string Service::robots_json() const {
+  // the sessions first, then each one's state on its own: no lock is held while taking another
+  std::vector<SessionPtr> all;
+  {
+    const std::shared_lock lock(sessions_mutex_);
+    for (const auto& [id, s] : sessions_) all.push_back(s);
+  }
   const double t = now();
   nlohmann::ordered_json robots = nlohmann::ordered_json::array();
-  const std::shared_lock lock(sessions_mutex_);
-  for (const auto& [id, s] : sessions_) {
-    const std::lock_guard session_lock(s->mutex);
-    if (!s->newest) continue;
-    robots.push_back({{"id", id},
-                      {"sync", to_json(*s->newest)},
-                      {"accepted", s->accepted},
-                      {"dropped_older", s->older},
-                      {"dropped_duplicate", s->duplicate},
-                      {"since_sync", t - s->newest->stamp}});
+  for (const SessionPtr& s : all) {
+    std::optional<SyncMessage> newest;
+    std::uint64_t accepted = 0, older = 0, duplicate = 0;
+    {
+      const std::lock_guard lock(s->mutex);
+      newest = s->newest;
+      accepted = s->accepted;
+      older = s->older;
+      duplicate = s->duplicate;
+    }
+    if (!newest) continue;
+    robots.push_back({{"id", s->id},
+                      {"sync", to_json(*newest)},
+                      {"accepted", accepted},
+                      {"dropped_older", older},
+                      {"dropped_duplicate", duplicate},
+                      {"since_sync", t - newest->stamp}});
   }
   return nlohmann::ordered_json{{"robots", robots}}.dump();
 }
 
-std::string Service::syncs_jsonl(std::string_view robot, std::optional<double> from,
-                                 std::optional<double> to) const {
+std::unique_ptr<SyncSlice> Service::syncs(std::string_view robot, std::optional<double> from,
+                                          std::optional<double> to, std::size_t limit) const {
   if (from && to && *from > *to)
-    throw ServiceError(400, "from: " + fmt(*from) + " is after to: " + fmt(*to));
-  Session* s = find(robot);
+    throw ServiceError(400, "from: " + format_exact(*from) + " is after to: " + format_exact(*to));
+  const SessionPtr s = find(robot);
   if (s == nullptr) throw ServiceError(404, "no robot '" + std::string(robot) + "'");
-  const auto in_range = [&](const SyncMessage& m) {
-    return (!from || m.stamp >= *from) && (!to || m.stamp <= *to);
-  };
-  std::string out;
-  const std::lock_guard lock(s->mutex);
-  if (options_.data_dir.empty()) {
-    for (const auto& m : s->history)
-      if (in_range(m)) out += to_json(m).dump() + "\n";
-    return out;
+  // from the log, read as it is sent; no lock is held
+  if (store_) return store_->slice(s->id, from, to, limit);
+  // from memory: copied out under the lock, written out after
+  std::vector<SyncMessage> taken;
+  std::optional<double> next_from;
+  {
+    const std::lock_guard lock(s->mutex);
+    for (const auto& m : s->history) {
+      if ((from && m.stamp < *from) || (to && m.stamp > *to)) continue;
+      if (taken.size() == limit) {
+        next_from = m.stamp;
+        break;
+      }
+      taken.push_back(m);
+    }
   }
-  const auto path = log_path(s->id);
-  if (!std::filesystem::exists(path)) return out;
-  std::size_t skipped = 0;
-  for (const auto& m : read_sync_log(path, &skipped))
-    if (in_range(m)) out += to_json(m).dump() + "\n";
-  return out;
+  std::string text;
+  for (const auto& m : taken) text += to_json(m).dump() + "\n";
+  return std::make_unique<SyncSlice>(std::move(text), taken.size(), next_from);
 }
 
 }  // namespace pss

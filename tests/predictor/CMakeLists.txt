@@ -9,6 +9,7 @@ pss_add_test(predictor_tests
     mission_test.cpp
     motion_model_test.cpp
     occupancy_grid_test.cpp
+    planner_cache_test.cpp
     planner_test.cpp
     pss_predictor_test.cpp
     ray_scene_test.cpp

@@ -18,6 +18,7 @@ pss_add_test(server_tests
     server_http_test.cpp
     server_browser_test.cpp
     server_render_test.cpp
+    sync_store_test.cpp
   LIBS pss_server nlohmann_json::nlohmann_json
 )
 target_compile_definitions(server_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")

@@ -177,10 +177,15 @@ TEST_F(ServerTest, StateEqualsPssPredictOnTheSameLog) {
       t << expected["t"].get<double>();
       const auto got =
           get_json("/api/v1/robots/rhino/state?predictor=" + predictor + "&t=" + t.str());
-      // the same code on the same messages: equal to the last bit (JSON doubles round-trip)
-      for (const char* field : {"t", "x", "y", "theta", "v", "omega", "since_sync"})
-        EXPECT_EQ(got[field].get<double>(), expected[field].get<double>())
+      // the same code on the same messages: equal to the last bit (JSON doubles round-trip),
+      // but for the velocities that the service's replies flush to zero below 1e-12
+      for (const char* field : {"t", "x", "y", "theta", "v", "omega", "since_sync"}) {
+        double want = expected[field].get<double>();
+        if ((std::string(field) == "v" || std::string(field) == "omega") && std::abs(want) < 1e-12)
+          want = 0.0;
+        EXPECT_EQ(got[field].get<double>(), want)
             << predictor << " " << field << " at t=" << t.str();
+      }
       EXPECT_EQ(got["predictor"], predictor);
       ++n;
     }
@@ -188,21 +193,63 @@ TEST_F(ServerTest, StateEqualsPssPredictOnTheSameLog) {
   }
 }
 
-// Only live_predictors robots keep their PSS rollout; another rebuilds it from its recent syncs
-// and answers exactly as if it had kept it.
+// A long stream of syncs with goals, speeds and turn rates that change: a new goal every 40
+// syncs, taken while the robot is slow (so every goal is a stop).
+std::vector<std::string> long_stream(double first_stamp, double x0, int n) {
+  std::vector<std::string> out;
+  for (int i = 0; i < n; ++i) {
+    std::ostringstream s;
+    s.precision(17);
+    const double v = i % 40 == 0 ? 0.02 : 0.2 + 0.002 * (i % 97);
+    s << R"({"stamp": )" << first_stamp + 0.5 * i << R"(, "pose": {"x": )" << x0 + 0.01 * (i % 200)
+      << R"(, "y": )" << 0.01 * (i % 7) << R"(, "theta": 0.0}, "velocity": {"v": )" << v
+      << R"(, "omega": )" << 0.01 * (i % 5) << R"(}, "goal": {"x": )" << 12.0 + 2.0 * ((i / 40) % 4)
+      << R"(, "y": )" << ((i / 40) % 2 == 0 ? 0.3 : -0.3) << "}}";
+    out.push_back(s.str());
+  }
+  return out;
+}
+
+// Only live_predictors robots keep their PSS rollout; another rebuilds it from the last
+// learning_window() syncs, planning once, and answers exactly as the one that took every sync.
 TEST_F(ServerTest, EvictedPredictorsAnswerTheSame) {
   ServiceOptions options;
   options.live_predictors = 1;
   start(options);
-  for (int i = 0; i < 3; ++i) {
-    ASSERT_EQ(post_sync("a", sync_body(10 + i, 3.0 + 0.4 * i, 0.0, 0.3 + 0.1 * i))->status, 200);
-    ASSERT_EQ(post_sync("b", sync_body(10 + i, 6.0 + 0.4 * i))->status, 200);
+  const std::size_t window = service_->learning_window();
+  const int n = static_cast<int>(window) + 150;
+  const auto a = long_stream(10.0, 3.0, n), b = long_stream(10.0, 6.0, 3);
+  // a's predictor takes every sync as it comes (a state after each), b's few
+  for (int i = 0; i < n; ++i) {
+    ASSERT_EQ(post_sync("a", a[static_cast<std::size_t>(i)])->status, 200);
+    get_json("/api/v1/robots/a/state?t=" + std::to_string(10.0 + 0.5 * i + 0.25));
   }
-  const auto first = get_json("/api/v1/robots/a/state?t=15");
-  get_json("/api/v1/robots/b/state?t=15");  // evicts a's predictor
-  const auto again = get_json("/api/v1/robots/a/state?t=15");
+  for (const auto& body : b) ASSERT_EQ(post_sync("b", body)->status, 200);
+  const double t = 10.0 + 0.5 * (n - 1) + 7.5;
+  const auto first = get_json("/api/v1/robots/a/state?t=" + std::to_string(t));
+  get_json("/api/v1/robots/b/state?t=" + std::to_string(t));  // evicts a's predictor
+  // rebuilt: one plan for the newest sync, not one per sync
+  const auto before = planner_->cache_stats();
+  const auto again = get_json("/api/v1/robots/a/state?t=" + std::to_string(t));
+  const auto after = planner_->cache_stats();
+  EXPECT_EQ(after.hits + after.misses, before.hits + before.misses + 1);
   for (const char* field : {"x", "y", "theta", "v", "omega"})
     EXPECT_EQ(again[field].get<double>(), first[field].get<double>()) << field;  // bit for bit
+  EXPECT_GT(first["x"].get<double>(), 3.0 + 0.01 * ((n - 1) % 200));             // it drove on
+}
+
+// A robot whose viewers fell behind by more syncs than the window is rebuilt from the window,
+// and answers as a fresh rebuild does.
+TEST_F(ServerTest, CatchingUpLearnsTheSyncsAndPlansOnce) {
+  start();
+  const auto a = long_stream(10.0, 3.0, 60);
+  ASSERT_EQ(post_sync("a", a[0])->status, 200);
+  get_json("/api/v1/robots/a/state?t=10.5");
+  for (std::size_t i = 1; i < a.size(); ++i) ASSERT_EQ(post_sync("a", a[i])->status, 200);
+  const auto before = planner_->cache_stats();
+  get_json("/api/v1/robots/a/state?t=45");
+  const auto after = planner_->cache_stats();
+  EXPECT_EQ(after.hits + after.misses, before.hits + before.misses + 1);  // 59 syncs, one plan
 }
 
 struct BadRequest {
@@ -270,6 +317,10 @@ TEST_F(ServerTest, BadRequestsGetTheirStatusAndTheServerKeepsServing) {
       {"GET", "/api/v1/robots/good/state?predictor=oracle", "", "", 400},
       {"GET", "/api/v1/robots/good/syncs?from=5&to=1", "", "", 400},
       {"GET", "/api/v1/robots/good/syncs?from=abc", "", "", 400},
+      {"GET", "/api/v1/robots/good/syncs?limit=0", "", "", 400},
+      {"GET", "/api/v1/robots/good/syncs?limit=100001", "", "", 400},
+      {"GET", "/api/v1/robots/good/syncs?limit=2.5", "", "", 400},
+      {"POST", sync, json, sync_body(kNow + 61.0, 3.0), 400},  // beyond --max-future
       {"GET", "/api/v1/robots/nobody/syncs", "", "", 404},
       {"GET", "/api/v1/robots/good/frame.png?width=100000", "", "", 400},
       {"GET", "/api/v1/robots/good/frame.png?width=0", "", "", 400},
@@ -310,7 +361,7 @@ TEST_F(ServerTest, BadRequestsGetTheirStatusAndTheServerKeepsServing) {
   for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
     if (e.is_regular_file()) written.push_back(std::filesystem::relative(e.path(), dir).string());
   EXPECT_EQ(written, std::vector<std::string>{"data/robots/good.jsonl"});
-  EXPECT_GE(metrics_->syncs("http", SyncOutcome::refused), 15u);
+  EXPECT_GE(metrics_->syncs("http", SyncOutcome::refused), 16u);
 }
 
 TEST_F(ServerTest, SyncTokenGuardsSyncsButNotViewing) {

@@ -11,6 +11,7 @@
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
 #include "cli/world_options.hpp"
+#include "format.hpp"
 #include "pss/predictor/mission.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/robot.hpp"
@@ -25,6 +26,24 @@
 
 namespace pss::cli {
 
+namespace {
+
+// whether only this machine reaches `host`: 127.0.0.0/8, ::1 or localhost
+bool is_loopback(const std::string& host) {
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+// a number option within [lo, hi]
+double in_range(const Args& args, const char* name, double fallback, double lo, double hi) {
+  const double v = args.number_or(name, fallback);
+  if (!(v >= lo && v <= hi))
+    throw Error("--" + std::string(name) + ": expected " + format_exact(lo) + ".." +
+                format_exact(hi));
+  return v;
+}
+
+}  // namespace
+
 int run_serve(int argc, char** argv) {
   std::vector<OptionSpec> specs = {
       {"port", "N", "HTTP port (default 8080; 0: any free port, printed on start)"},
@@ -38,9 +57,22 @@ int run_serve(int argc, char** argv) {
       {"render-threads", "N", "render workers, each with its own GL context (default 2)"},
       {"render-queue", "N", "frame requests that may wait for a worker (default 32)"},
       {"frame-cache-mib", "MIB", "memory for cached PNG frames (default 32)"},
-      {"max-robots", "N", "robot sessions at most (default 1000)"},
+      {"allow-anonymous-sync", "",
+       "let --bind name an address other machines reach without a --sync-token"},
+      {"max-robots", "N", "robots known at most (default 1000)"},
       {"live-predictors", "N",
        "robots whose PSS rollout stays in memory between requests (default 16; others rebuild it)"},
+      {"idle-evict", "S",
+       "a robot neither synced nor viewed for S seconds leaves memory (default 600; 0: never)"},
+      {"max-future", "S",
+       "refuse syncs stamped more than S seconds ahead of the server's clock (default 60)"},
+      {"log-max-mib", "MIB", "each robot's sync log on disk at most this (default 64)"},
+      {"planner-cache-mib", "MIB",
+       "memory for the planner's value functions, those in use included (default 64)"},
+      {"max-connections", "N",
+       "HTTP connections at most (default 256; beyond them the longest waiting gives way, or 503)"},
+      {"read-timeout", "S",
+       "a request's header, and then its body, must arrive within S seconds (default 10)"},
       {"demo", "", "add a demo robot driving the world's mission and posting syncs with loss"},
       {"demo-mission", "M", "the demo's mission (default samples/missions/office-delivery.json)"},
   };
@@ -71,12 +103,28 @@ int run_serve(int argc, char** argv) {
   }
   if (service_options.sync_token && service_options.sync_token->empty())
     throw Error("--sync-token: must not be empty");
+  // anyone who reaches the port could post syncs: beyond this machine, only with a token
+  if (!is_loopback(bind) && !service_options.sync_token && !args.flag("allow-anonymous-sync"))
+    throw Error("--bind: " + bind +
+                " is reachable from other machines; give --sync-token (or $PSS_SYNC_TOKEN), or "
+                "--allow-anonymous-sync to let anyone post syncs");
   service_options.clock_offset = args.number_or("clock-offset", 0.0);
   if (args.has("data-dir")) service_options.data_dir = args.string("data-dir");
   service_options.max_robots =
       static_cast<std::size_t>(args.integer_or("max-robots", 1000, 1, 1000000));
   service_options.live_predictors =
       static_cast<std::size_t>(args.integer_or("live-predictors", 16, 1, 100000));
+  service_options.idle_evict = in_range(args, "idle-evict", 600.0, 0.0, 1e9);
+  service_options.max_future = in_range(args, "max-future", 60.0, 0.0, 1e9);
+  service_options.log_max_bytes =
+      static_cast<std::uint64_t>(in_range(args, "log-max-mib", 64.0, 0.01, 1e6) * 1024 * 1024);
+  PlannerParams planner_params;
+  planner_params.cache_budget_mib = in_range(args, "planner-cache-mib", 64.0, 0.0, 1e6);
+  HttpOptions http_options;
+  http_options.connections.max_connections =
+      static_cast<std::size_t>(args.integer_or("max-connections", 256, 1, 100000));
+  http_options.connections.header_timeout = in_range(args, "read-timeout", 10.0, 0.1, 3600.0);
+  http_options.connections.body_timeout = http_options.connections.header_timeout;
   RenderPoolOptions render_options;
   render_options.backend =
       args.has("gl") ? parse_gl_backend(args.string("gl")) : gl_backend_from_env(GlBackend::osmesa);
@@ -100,7 +148,7 @@ int run_serve(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   const auto world = load_world(args);
-  const ValueIterationPlanner planner(*world);
+  const ValueIterationPlanner planner(*world, planner_params);
   std::optional<Mission> mission;
   if (args.flag("demo"))
     mission = load_mission(args.string_or("demo-mission", (models_dir().parent_path() / "samples" /
@@ -110,7 +158,7 @@ int run_serve(int argc, char** argv) {
   Metrics metrics;
   Service service(*world, planner, service_options, metrics);
   RenderPool pool(*world, render_options, metrics);
-  HttpServer http(service, metrics, &pool);
+  HttpServer http(service, metrics, &pool, http_options);
   const int bound = http.bind(bind, port);
   std::unique_ptr<UdpIntake> udp;
   if (udp_port >= 0) udp = std::make_unique<UdpIntake>(service, metrics, bind, udp_port);

@@ -8,6 +8,9 @@
 // v and ω by the accelerations ("the iterative scheme").
 #pragma once
 
+#include <Eigen/Core>
+#include <cmath>
+
 #include "pss/predictor/robot.hpp"
 #include "pss/predictor/types.hpp"
 
@@ -23,6 +26,17 @@ struct Acceleration {
   double v = 0.0;      // m/s^2
   double omega = 0.0;  // rad/s^2
 };
+
+// The coordinates of the world point p in the frame of a robot at `pose` (x ahead, y left), for
+// double or float points.
+template <typename Scalar>
+Eigen::Matrix<Scalar, 2, 1> to_robot_frame(const Pose2& pose,
+                                           const Eigen::Matrix<Scalar, 2, 1>& p) {
+  const Scalar c = static_cast<Scalar>(std::cos(pose.theta));
+  const Scalar s = static_cast<Scalar>(std::sin(pose.theta));
+  const Scalar dx = p.x() - static_cast<Scalar>(pose.x), dy = p.y() - static_cast<Scalar>(pose.y);
+  return {c * dx + s * dy, -s * dx + c * dy};
+}
 
 // The closed-form arc of 3.1: the pose after driving with constant (v, omega) for dt. A straight
 // line when omega is 0; computed through sin(x)/x so that it is smooth and exact near omega = 0.

@@ -19,7 +19,11 @@
 // integer move costs, so the Bellman equation holds exactly.
 //
 // Goals: a goal cell that is not free snaps to the nearest free cell (by centre distance); value
-// functions are cached per goal cell, so ValueFunction::goal() is that cell's centre. Starts: a
+// functions are cached per goal cell, so ValueFunction::goal() is that cell's centre. The cache's
+// budget counts every value function it handed out that is still alive, in the cache or only
+// held by a predictor: the least recently used cached ones go while the total exceeds it (the
+// newest stays), and a value function still held elsewhere is handed out again rather than
+// computed twice. Starts: a
 // start on a free cell descends from there; a start inside the inflation (but not in an obstacle
 // cell of the un-inflated grid) snaps to the nearest free cell within inflation + 2 cells and the
 // path first runs there; a start in an obstacle cell or outside the grid cannot reach anything.
@@ -45,7 +49,7 @@ struct PlannerParams {
       2.0;  // extra cost factor at the inflated obstacle's edge, falling to 0 at clearance_range
   double lookahead = 3.0;  // metres: the intermediate target is the farthest path point in line of
                            // sight within this
-  double cache_budget_mib = 64.0;  // LRU budget of cached value functions
+  double cache_budget_mib = 64.0;  // budget of the value functions alive, cached or in use
   double bounded_margin = 12.0;    // metres beyond a start's value a bounded value function covers
 };
 
@@ -100,7 +104,7 @@ class ValueIterationPlanner {
   ValueIterationPlanner(const ValueIterationPlanner&) = delete;
   ValueIterationPlanner& operator=(const ValueIterationPlanner&) = delete;
 
-  // Cached per goal cell (LRU within the MiB budget), thread-safe; throws pss::Error for a
+  // Cached per goal cell (see the file comment on the budget), thread-safe; throws pss::Error for a
   // non-finite goal or one outside the grid, or when the grid has no free cell at all.
   std::shared_ptr<const ValueFunction> value_function(const Eigen::Vector2d& goal) const;
   // The same for a robot at `from`: the computation stops once every cell up to
@@ -156,8 +160,10 @@ class ValueIterationPlanner {
   double inflation() const;  // the resolved inflation in metres
 
   struct CacheStats {
-    std::size_t entries = 0;
-    std::size_t bytes = 0;
+    std::size_t entries = 0;      // value functions in the cache
+    std::size_t bytes = 0;        // their size
+    std::size_t alive = 0;        // value functions handed out and still alive, cached or not
+    std::size_t alive_bytes = 0;  // their size: what the budget bounds
     std::size_t hits = 0;
     std::size_t misses = 0;
   };

@@ -1,32 +1,58 @@
-// The HTTP API of DESIGN.md on cpp-httplib: sync intake, robots, state, syncs, frame.png,
-// cameras, the embedded browser viewer, /healthz and /metrics. Every handler catches everything
-// at its boundary: a ServiceError answers its status, any other failure 500, always as
-// {"error": "..."}; cpp-httplib's own errors (404, 413, ...) get the same JSON body.
+// The HTTP API of DESIGN.md: sync intake, robots, state, syncs, frame.png, cameras, the embedded
+// browser viewer, /healthz and /metrics. The routes are one table (http_server.cpp) that reads
+// as the API; requests are parsed and routed by cpp-httplib and read off the network by
+// Connections (connections.hpp: slow or idle clients hold no thread). Every handler catches
+// everything at its boundary: a ServiceError answers its status, any other failure 500, always
+// as {"error": "..."}; cpp-httplib's own errors (404, 413, ...) get the same JSON body.
 //
 // Limits: bodies over 64 KiB answer 413, a sync without Content-Type application/json 415, a
-// known path with the wrong method 405, frame sizes outside 1..1920 x 1..1080 400.
+// known path with the wrong method 405, frame sizes outside 1..1920 x 1..1080 400, syncs?limit=
+// outside 1..100000 400; see ConnectionOptions for the connection limits and read timeouts.
 #pragma once
 
 #include <memory>
 #include <string>
-#include <thread>
+#include <vector>
+
+#include "pss/server/connection_options.hpp"
 
 namespace httplib {
 class Server;
-}
+struct Request;
+struct Response;
+}  // namespace httplib
 
 namespace pss {
 
 class Service;
 class Metrics;
 class RenderPool;
+class Connections;
 
 struct HttpOptions {
-  int threads = 64;                  // connection threads (keep-alive holds one each)
-  std::size_t max_body = 64 * 1024;  // bytes
+  ConnectionOptions connections;
   int max_width = 1920, max_height = 1080;
-  double frame_quantum = 0.05;  // s: frame times are rounded to this after the sync
-  double frame_timeout = 30.0;  // s a request waits for its frame
+  double frame_quantum = 0.05;      // s: frame times are rounded to this after the sync
+  double frame_timeout = 30.0;      // s a request waits for its frame
+  std::size_t syncs_limit = 10000;  // syncs?limit= default
+  std::size_t syncs_max = 100000;   // and its largest value
+};
+
+// What a route's handler works with.
+struct HttpContext {
+  Service& service;
+  Metrics& metrics;
+  RenderPool* pool;  // null: frames answer 503
+  const HttpOptions& options;
+};
+
+// One route of the API: method, the path pattern cpp-httplib matches (a regex over the decoded
+// path), the name metrics and 405 answers use, and the handler.
+struct Route {
+  const char* method;
+  const char* pattern;
+  const char* name;
+  void (*handler)(const HttpContext&, const httplib::Request&, httplib::Response&);
 };
 
 class HttpServer {
@@ -39,22 +65,23 @@ class HttpServer {
 
   // Binds host:port (port 0: any free port) and returns the port; throws pss::Error.
   int bind(const std::string& host, int port);
-  // Serves on a background thread until stop().
+  // Serves on background threads until stop().
   void start();
   void stop();
 
-  // the metrics label of a request path: its route pattern, or "other"
+  // the routes, in the order they are matched
+  static const std::vector<Route>& routes();
+  // the metrics label of a request path: its route's name, or "other"
   static std::string route_of(const std::string& path);
 
  private:
+  class Router;
   void install();
 
-  Service& service_;
-  Metrics& metrics_;
-  RenderPool* pool_;
   HttpOptions options_;
-  std::unique_ptr<httplib::Server> server_;
-  std::thread thread_;
+  HttpContext context_;
+  std::unique_ptr<Router> router_;
+  std::unique_ptr<Connections> connections_;
 };
 
 }  // namespace pss

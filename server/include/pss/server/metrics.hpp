@@ -1,6 +1,7 @@
 // Service metrics in the Prometheus text exposition format: HTTP requests by route and status,
 // request latency histograms per route, sync messages accepted / dropped as stale / refused per
-// transport, bad UDP datagrams, the render queue depth and the frame render time. Thread-safe;
+// transport, bad UDP datagrams, the render queue depth, the frame render time and the gauges and
+// counters other parts register (robots, connections). Thread-safe;
 // one Metrics object is shared by the HTTP server, the UDP intake and the render pool.
 #pragma once
 
@@ -9,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <shared_mutex>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -43,6 +45,12 @@ class Metrics {
   void count_render_rejected();
   // called when the metrics are written: the number of render jobs waiting
   void set_queue_depth(std::function<std::size_t()> depth);
+  // A gauge read when the metrics are written (outside the metrics' own lock, so it may take
+  // other locks); a null `value` removes it, waiting for a reading in progress.
+  void set_gauge(const std::string& name, const std::string& help, std::function<double()> value);
+  // a counter of its own, made on first use
+  void add_counter(const std::string& name, const std::string& help, std::uint64_t n = 1);
+  std::uint64_t counter(const std::string& name) const;
 
   std::uint64_t requests(std::string_view route, int status) const;
   std::uint64_t syncs(std::string_view transport, SyncOutcome outcome) const;
@@ -59,7 +67,11 @@ class Metrics {
   std::uint64_t bad_datagrams_ = 0;
   Histogram frame_time_;
   std::uint64_t cache_hits_ = 0, cache_misses_ = 0, render_rejected_ = 0;
+  std::map<std::string, std::pair<std::string, std::uint64_t>> counters_;  // name: help, value
+  // the gauges, under their own lock (held while they are read)
+  mutable std::shared_mutex gauges_mutex_;
   std::function<std::size_t()> queue_depth_;
+  std::map<std::string, std::pair<std::string, std::function<double()>>> gauges_;
 };
 
 }  // namespace pss

@@ -1,6 +1,8 @@
 // Rendering off the request threads: a pool of render workers, each owning its own Renderer and
-// so its own GL context (one context per thread, see gl_context.hpp), fed from one bounded
-// queue. A full queue answers ServiceError 503 at once instead of growing the latency without
+// so its own GL context (one context per thread, see gl_context.hpp), fed from a bounded queue
+// that is fair across clients: each client (its address) has a queue of its own, the workers
+// take from the clients in turn, and one client may have at most a quarter of the capacity
+// waiting. A full queue answers ServiceError 503 at once instead of growing the latency without
 // bound. Encoded PNGs are cached by key (robot, sync, quantised time, camera, size, predictor)
 // in an LRU bounded in bytes, and identical requests that arrive while the frame is being drawn
 // wait for that one render instead of queueing another.
@@ -10,7 +12,7 @@
 #include <cstdint>
 #include <deque>
 #include <future>
-#include <list>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -18,6 +20,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "pss/predictor/lru_cache.hpp"
 #include "pss/predictor/scene.hpp"
 #include "pss/renderer/gl_context.hpp"
 
@@ -54,12 +57,9 @@ class FrameCache {
   std::size_t capacity() const { return capacity_; }
 
  private:
-  using Entry = std::pair<std::string, PngPtr>;
   mutable std::mutex mutex_;
   std::size_t capacity_;
-  std::size_t bytes_ = 0;
-  std::list<Entry> lru_;  // most recently used first
-  std::unordered_map<std::string, std::list<Entry>::iterator> index_;
+  LruCache<std::string, PngPtr> lru_;  // cost: the PNG's and the key's size
 };
 
 // What one worker draws.
@@ -73,7 +73,8 @@ struct FrameJob {
 struct RenderPoolOptions {
   int threads = 2;
   GlBackend backend = GlBackend::osmesa;
-  std::size_t queue_capacity = 32;  // jobs waiting (not counting those being drawn)
+  std::size_t queue_capacity = 32;  // jobs waiting (not counting those being drawn); a client
+                                    // may have a quarter of them (at least one) waiting
   double cache_mib = 32.0;
 };
 
@@ -87,9 +88,11 @@ class RenderPool {
   RenderPool& operator=(const RenderPool&) = delete;
 
   // The PNG for `key`: cached, shared with an identical render in flight, or drawn from
-  // job() by a worker. Throws ServiceError 503 when the queue is full. The future throws
-  // pss::Error when the render fails (an unknown camera, say).
-  std::shared_future<PngPtr> frame(const std::string& key, const std::function<FrameJob()>& job);
+  // job() by a worker, queued as `client`'s. Throws ServiceError 503 when the queue, or the
+  // client's share of it, is full. The future throws pss::Error when the render fails (an
+  // unknown camera, say).
+  std::shared_future<PngPtr> frame(const std::string& key, const std::function<FrameJob()>& job,
+                                   const std::string& client = {});
 
   std::size_t queue_depth() const;
   const FrameCache& cache() const { return cache_; }
@@ -109,7 +112,9 @@ class RenderPool {
   FrameCache cache_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;
-  std::deque<Pending> queue_;
+  std::map<std::string, std::deque<Pending>> queues_;  // by client, none empty
+  std::deque<std::string> turns_;  // the clients with jobs waiting, the next to be served first
+  std::size_t waiting_ = 0;
   std::unordered_map<std::string, std::shared_future<PngPtr>> in_flight_;
   bool stopping_ = false;
   std::vector<std::thread> workers_;

@@ -1,23 +1,35 @@
 // The robot sessions of the service, independent of any transport (HTTP and UDP both feed it).
 // Each robot is a session holding its newest sync message (state-less sync, paper 3.5) and its
 // own predictors, PSS and extrapolation. The predictors catch up with the accepted syncs when a
-// state or frame is asked for (a robot nobody watches costs no planning) and step forward
-// incrementally as viewers poll forward in time. All sessions share one constant World
-// and one ValueIterationPlanner (its value-function cache is thread-safe); each session has its
-// own mutex, so robots never wait for each other.
+// state or frame is asked for (a robot nobody watches costs no planning): they learn() the syncs
+// they have not seen but the newest and sync() the newest, so catching up, or rebuilding an
+// evicted predictor from the last learning_window() syncs, plans once. All sessions share one
+// constant World and one ValueIterationPlanner (its value-function cache is thread-safe).
+//
+// Locks: a session has two. Its state lock guards the newest sync, the recent syncs and the
+// counters and is held only for short sections (taking a sync, listing, copying out); its
+// predictor lock guards the predictors and is held while they roll out. Sync intake (HTTP and
+// UDP) never takes a predictor lock, so a long rollout for one viewer delays neither syncs nor
+// other robots; viewers of the same robot wait for each other. The predictor lock is taken
+// before the state lock, never the other way round; the sessions map's lock is never held while
+// taking a session's lock.
 //
 // A sync is validated whole (parse_sync, then the limits below) before it is compared with the
-// newest one; older or duplicate messages are dropped and counted. With a data directory every
-// accepted message is appended to DIR/robots/ID.jsonl (one write(2) of the whole line, so the
-// line is in the kernel before the reply; the files are fsync'ed when the service closes) and a
-// restart reloads each robot's newest message.
+// newest one; older or duplicate messages are dropped and counted; one stamped more than
+// max_future ahead of the server's robot-time clock is refused. With a data directory every
+// accepted message is appended to the robot's log (SyncStore) before the reply, and a restart
+// brings back each robot's newest message.
+//
+// Memory: only the `live_predictors` robots asked for most recently keep their PSS rollout; a
+// robot neither synced nor viewed for `idle_evict` seconds leaves memory: with a data directory
+// only its newest sync and counters stay (for the robot list and the staleness check) and the
+// rest comes back from its log on the next request; without one it is forgotten.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <filesystem>
 #include <functional>
-#include <list>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -25,11 +37,15 @@
 #include <shared_mutex>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
+#include "pss/predictor/lru_cache.hpp"
 #include "pss/predictor/predictor.hpp"
 #include "pss/predictor/sync_message.hpp"
 #include "pss/predictor/types.hpp"
+#include "pss/server/service_error.hpp"
+#include "pss/server/sync_store.hpp"
 
 namespace pss {
 
@@ -37,27 +53,19 @@ class World;
 class ValueIterationPlanner;
 class Metrics;
 
-// An expected failure with the HTTP status it answers (400, 401, 404, 409, 503, ...); the UDP
-// intake counts and drops it.
-class ServiceError : public Error {
- public:
-  ServiceError(int status, const std::string& message) : Error(message), status_(status) {}
-  int status() const { return status_; }
-
- private:
-  int status_;
-};
-
 struct ServiceOptions {
-  double clock_offset = 0.0;              // robot time = server clock (Unix seconds) + offset
-  std::optional<std::string> sync_token;  // when set, every sync must carry it
-  std::filesystem::path data_dir;         // empty: nothing is written
-  std::size_t memory_history = 1024;      // accepted syncs kept in memory per robot (no data dir)
-  std::size_t max_robots = 1000;          // sessions; a sync for one more answers 503
-  double max_horizon = 3600.0;            // s: the farthest a query may lie from the newest sync
-  double limit_factor = 10.0;             // |v|, |omega|, accelerations above this x the robot's
-  std::size_t live_predictors = 16;       // robots whose PSS rollout is kept between requests
-  std::function<double()> clock;          // the server clock in seconds; default: Unix time
+  double clock_offset = 0.0;                  // robot time = server clock (Unix seconds) + offset
+  std::optional<std::string> sync_token;      // when set, every sync must carry it
+  std::filesystem::path data_dir;             // empty: nothing is written
+  std::uint64_t log_max_bytes = 64ull << 20;  // a robot's log on disk at most this
+  std::size_t memory_history = 1024;  // accepted syncs kept in memory per robot (no data dir)
+  std::size_t max_robots = 1000;      // robots known; a sync for one more answers 503
+  double max_horizon = 3600.0;        // s: the farthest a query may lie from the newest sync
+  double max_future = 60.0;           // s: a sync stamped further ahead of now is refused
+  double limit_factor = 10.0;         // |v|, |omega|, accelerations above this x the robot's
+  std::size_t live_predictors = 16;   // robots whose PSS rollout is kept between requests
+  double idle_evict = 600.0;      // s without sync or view before a robot leaves memory; 0: never
+  std::function<double()> clock;  // the server clock in seconds; default: Unix time
 };
 
 // What became of one sync message.
@@ -82,7 +90,8 @@ struct Prediction {
 class Service {
  public:
   // `world` and `planner` must outlive the service. Reloads the data directory when given
-  // (throws pss::Error when it cannot be created or read).
+  // (throws pss::Error when it cannot be created or read). Starts the thread that evicts idle
+  // robots when idle_evict > 0.
   Service(const World& world, const ValueIterationPlanner& planner, ServiceOptions options,
           Metrics& metrics);
   ~Service();
@@ -91,8 +100,9 @@ class Service {
 
   // Validates and applies one sync message (JSON text). `robot` is the id from the URL; empty
   // for UDP, where the message's own "robot" field names it. `token` is what the sender
-  // presented. Throws ServiceError: 400 invalid id or message, 401 token wrong or missing, 503
-  // too many robots or the log cannot be written. Counts the outcome under `transport`.
+  // presented. Throws ServiceError: 400 invalid id or message (or stamped too far ahead), 401
+  // token wrong or missing, 503 too many robots or the log cannot be written. Counts the outcome
+  // under `transport`.
   SyncResult submit_sync(std::string_view robot, std::string_view body,
                          std::optional<std::string_view> token, std::string_view transport);
 
@@ -104,12 +114,22 @@ class Service {
                      bool want_extrapolation, double quantum = 0.0);
 
   // {"robots": [{"id", "sync", "accepted", "dropped_older", "dropped_duplicate", "since_sync"}]}
+  // (the counters count since the service started)
   std::string robots_json() const;
-  // The accepted syncs of `robot` with from <= stamp <= to, JSONL, oldest first. Throws
-  // ServiceError 400/404.
-  std::string syncs_jsonl(std::string_view robot, std::optional<double> from,
-                          std::optional<double> to) const;
+  // The accepted syncs of `robot` with from <= stamp <= to, oldest first, at most `limit`, read
+  // as they are sent. Throws ServiceError 400/404.
+  std::unique_ptr<SyncSlice> syncs(std::string_view robot, std::optional<double> from,
+                                   std::optional<double> to, std::size_t limit) const;
   std::vector<std::string> robot_ids() const;
+  // robots whose syncs and predictors are in memory (not evicted)
+  std::size_t robots_in_memory() const;
+
+  // Evicts the robots idle for idle_evict seconds or more now (the eviction thread calls it);
+  // returns how many went.
+  std::size_t evict_idle();
+
+  // how many recent syncs a predictor learns from (PSS asks for its learning_window())
+  std::size_t learning_window() const { return window_; }
 
   double now() const;  // robot time: the clock plus the offset
   const World& world() const { return world_; }
@@ -117,28 +137,34 @@ class Service {
   bool requires_token() const { return options_.sync_token.has_value(); }
 
   // The message text checked against the world and robot limits (parse_sync plus the limits in
-  // the file comment); throws ServiceError 400 naming the field.
+  // the file comment but the time); throws ServiceError 400 naming the field.
   SyncMessage validate(std::string_view body) const;
 
  private:
   struct Session;
-  Session& session_for_sync(const std::string& id);
-  Session* find(std::string_view robot) const;
+  using SessionPtr = std::shared_ptr<Session>;
+  SessionPtr session_for_sync(const std::string& id);
+  SessionPtr find(std::string_view robot) const;
   void reload();
-  void keep_live(Session* s);  // s was just asked for: it keeps its PSS predictor, the oldest not
-  std::filesystem::path log_path(const std::string& id) const;
+  void load_recent(Session& s);         // an evicted session's recent syncs, back from its log
+  void keep_live(const SessionPtr& s);  // s was just asked for: it keeps its PSS predictor
+  void run_evictions();
 
   const World& world_;
   const ValueIterationPlanner& planner_;
   ServiceOptions options_;
   Metrics& metrics_;
+  std::size_t window_ = 1;
+  std::unique_ptr<SyncStore> store_;  // null without a data directory
   mutable std::shared_mutex sessions_mutex_;
-  std::map<std::string, std::unique_ptr<Session>, std::less<>> sessions_;
+  std::map<std::string, SessionPtr, std::less<>> sessions_;
   std::mutex live_mutex_;
-  std::list<Session*> live_;  // sessions holding a PSS predictor, most recently asked first
+  LruCache<std::string, std::weak_ptr<Session>> live_;  // sessions holding a PSS predictor
+  // the eviction thread
+  std::mutex evict_mutex_;
+  std::condition_variable evict_wake_;
+  bool stopping_ = false;
+  std::thread evict_thread_;
 };
-
-// Throws ServiceError 400 "`what`: ..." unless `text` is a finite number.
-double parse_query_number(std::string_view text, std::string_view what);
 
 }  // namespace pss
