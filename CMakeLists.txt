@@ -13,6 +13,7 @@ include(CTest)
 
 option(PSS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PSS_BUILD_BENCHMARKS "Build the pss_bench target" ON)
+option(PSS_FUZZ "Build the libFuzzer targets (clang; see scripts/fuzz.sh)" OFF)
 
 # one place for warnings and sanitizer flags, applied to every target of the project
 add_library(pss_options INTERFACE)
@@ -20,6 +21,15 @@ target_compile_options(pss_options INTERFACE -Wall -Wextra -Wpedantic)
 if(PSS_SANITIZE)
   target_compile_options(pss_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                -fno-sanitize-recover=undefined)
+  target_link_options(pss_options INTERFACE -fsanitize=address,undefined)
+endif()
+if(PSS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PSS_FUZZ needs clang (CXX=clang++-14)")
+  endif()
+  # coverage for libFuzzer and the sanitizers in everything; the targets link the fuzzer itself
+  target_compile_options(pss_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                                               -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(pss_options INTERFACE -fsanitize=address,undefined)
 endif()
 
@@ -44,4 +54,6 @@ add_subdirectory(server)
 
 if(BUILD_TESTING)
   add_subdirectory(tests)
+elseif(PSS_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

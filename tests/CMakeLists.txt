@@ -4,21 +4,28 @@ include(GoogleTest)
 # environment every test runs with: where the bundled models and ../shared live
 set(PSS_TEST_ENV "PSS_MODELS_DIR=${PSS_MODELS_DIR};PSS_SHARED_DIR=${PSS_SHARED_DIR}")
 
-# pss_add_test(NAME SOURCES... LIBS ...): a GoogleTest executable registered with CTest
+# pss_add_test(NAME [SERIAL] SOURCES... LIBS ...): a GoogleTest executable registered with CTest;
+# SERIAL tests run alone (they measure latencies or load the machine)
 function(pss_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main GTest::gmock pss_options)
   target_compile_definitions(${name} PRIVATE
     PSS_MODELS_DIR="${PSS_MODELS_DIR}" PSS_SHARED_DIR="${PSS_SHARED_DIR}"
     PSS_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
-  gtest_discover_tests(${name} PROPERTIES ENVIRONMENT "${PSS_TEST_ENV}" DISCOVERY_TIMEOUT 60)
+  set(serial "")
+  if(T_SERIAL)
+    set(serial RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES ENVIRONMENT "${PSS_TEST_ENV}" ${serial}
+                       DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_subdirectory(predictor)
 add_subdirectory(renderer)
 add_subdirectory(server)
+add_subdirectory(fuzz)
 if(PSS_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

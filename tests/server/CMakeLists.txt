@@ -24,6 +24,16 @@ pss_add_test(server_tests
 target_compile_definitions(server_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
 add_dependencies(server_tests pss)
 
+# the service under hostile and heavy use: latencies, slow clients, limits, crashes (run alone)
+pss_add_test(server_limits_tests SERIAL
+  SOURCES
+    server_isolation_test.cpp
+    server_limits_test.cpp
+  LIBS pss_server nlohmann_json::nlohmann_json
+)
+target_compile_definitions(server_limits_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
+add_dependencies(server_limits_tests pss)
+
 # the service's load test against a running `pss serve` (a tool with a report, not a test)
 add_executable(pss_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/server_load.cpp)
 target_link_libraries(pss_load PRIVATE pss::predictor PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
