@@ -569,6 +569,10 @@ void Connections::evaluate(std::unique_ptr<Connection>& c) {
     complete = c->in.size() >= request_end;
   }
   if (!complete) {
+    // acknowledge at once: a client that waits for the acknowledgement of the header before it
+    // sends the body (Nagle's algorithm) would wait out the delayed acknowledgement (40 ms)
+    int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_QUICKACK, &one, sizeof one);
     if (body.expect_continue && !c->continued) {
       static const std::string go_on = "HTTP/1.1 100 Continue\r\n\r\n";
       ::send(fd, go_on.data(), go_on.size(), MSG_NOSIGNAL | MSG_DONTWAIT);

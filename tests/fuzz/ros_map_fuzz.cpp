@@ -9,6 +9,7 @@
 
 #include "fuzz_util.hpp"
 #include "pss/predictor/ros_map.hpp"
+#include "pss/predictor/types.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view input(reinterpret_cast<const char*>(data), size);

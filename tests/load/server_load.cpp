@@ -3,11 +3,14 @@
 // robots) while --robots robots post syncs at --rate Hz over HTTP; samples the server's RSS
 // from /proc/PID/status. Prints one JSON summary: frames served, 503s, errors, distinct frames
 // per second, p50/p99 latency, syncs sent/accepted (each robot's count checked against
-// /api/v1/robots at the end) and the RSS samples.
+// /api/v1/robots at the end), sync latency and the RSS samples. With --report S it also prints,
+// every S seconds, one JSON line of the figures so far (for a soak: RSS, p99 and errors as they
+// go).
 //
 //   pss_load --port 8080 --pid PID [--clients 16] [--duration 60] [--robots 100] [--rate 10]
 //            [--watched 4] [--width 640 --height 480] [--area X0,Y0,X1,Y1] [--seed 1]
 //            [--state-sweep 1]   (also ask every robot's PSS state in turn, so each plans)
+//            [--report S]
 #include <httplib.h>
 
 #include <algorithm>
@@ -46,7 +49,7 @@ double rss_mib(int pid) {
 struct Options {
   int port = 8080, pid = 0, clients = 16, robots = 100, watched = 4, width = 640, height = 480;
   bool state_sweep = false;  // one more thread asking every robot's PSS state in turn
-  double duration = 60.0, rate = 10.0;
+  double duration = 60.0, rate = 10.0, report = 0.0;
   double area[4] = {0, 0, 10, 10};
   std::uint64_t seed = 1;
 };
@@ -75,6 +78,8 @@ Options parse(int argc, char** argv) {
       o.rate = std::stod(v);
     else if (k == "--seed")
       o.seed = std::stoull(v);
+    else if (k == "--report")
+      o.report = std::stod(v);
     else if (k == "--state-sweep")
       o.state_sweep = v == "1";
     else if (k == "--area") {
@@ -135,7 +140,7 @@ int main(int argc, char** argv) {
   std::atomic<bool> stop{false};
   std::atomic<std::uint64_t> ok{0}, busy{0}, errors{0}, sync_errors{0}, sync_stale{0};
   std::mutex mutex;
-  std::vector<double> latencies;
+  std::vector<double> latencies, sync_latencies;
   std::set<std::string> etags;
 
   // syncs: 4 posting threads, each for a quarter of the robots, at the rate
@@ -152,8 +157,13 @@ int main(int argc, char** argv) {
             std::chrono::duration<double>(1.0 / o.rate));
         for (std::size_t i = static_cast<std::size_t>(p); i < robots.size(); i += kPosters) {
           auto& r = robots[i];
+          const auto t0 = Clock::now();
           auto res = c.Post(("/api/v1/robots/" + r.id + "/sync").c_str(),
                             sync_body(r, unix_now(), r.sent), "application/json");
+          {
+            const std::lock_guard lock(mutex);
+            sync_latencies.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+          }
           if (!res || res->status != 200) {
             ++sync_errors;
           } else if (res->body.find("\"accepted\":true") == std::string::npos) {
@@ -210,13 +220,38 @@ int main(int argc, char** argv) {
     });
   }
 
-  // RSS every 5 s
+  // RSS every 5 s; a report line every o.report s (p99 over the frames since the last one)
+  const auto p99_of = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(0.99 * v.size()))];
+  };
   nlohmann::json rss = nlohmann::json::array();
+  std::size_t reported = 0;
+  double next_report = o.report;
   while (std::chrono::duration<double>(Clock::now() - start).count() < o.duration) {
-    if (o.pid > 0)
-      rss.push_back({{"t", std::round(std::chrono::duration<double>(Clock::now() - start).count())},
-                     {"mib", rss_mib(o.pid)}});
-    std::this_thread::sleep_for(std::chrono::seconds(5));
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    if (o.pid > 0) rss.push_back({{"t", std::round(elapsed)}, {"mib", rss_mib(o.pid)}});
+    if (o.report > 0.0 && elapsed >= next_report) {
+      std::vector<double> recent;
+      std::size_t distinct = 0;
+      {
+        const std::lock_guard lock(mutex);
+        recent.assign(latencies.begin() + static_cast<std::ptrdiff_t>(reported), latencies.end());
+        reported = latencies.size();
+        distinct = etags.size();
+      }
+      std::cout << nlohmann::json{{"t", std::round(elapsed)},
+                                  {"rss_mib", o.pid > 0 ? rss_mib(o.pid) : -1.0},
+                                  {"frames", recent.size()},
+                                  {"p99_ms", 1000 * p99_of(recent)},
+                                  {"distinct_frames", distinct},
+                                  {"errors", errors.load() + sync_errors.load()},
+                                  {"frames_503", busy.load()}}
+                       .dump()
+                << std::endl;
+      next_report += o.report;
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(o.report > 0.0 && o.report < 5.0 ? 1 : 5));
   }
   stop = true;
   for (auto& t : threads) t.join();
@@ -259,6 +294,7 @@ int main(int argc, char** argv) {
       {"p99_ms", 1000 * pct(0.99)},
       {"states", states.load()},
       {"state_errors", state_errors.load()},
+      {"sync_p99_ms", 1000 * p99_of(sync_latencies)},
       {"syncs_sent", sent},
       {"syncs_not_kept", lost},
       {"sync_errors", sync_errors.load()},

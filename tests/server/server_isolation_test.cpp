@@ -35,12 +35,13 @@ double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// a robot driving along x without a goal: PSS keeps sensing and deciding for as long as it is
+// rolled out (with a goal it would stop there), so an hour ahead costs seconds
 std::string sync_body(double stamp, double x, const std::string& extra = "") {
   std::ostringstream s;
   s.precision(17);
   s << R"({"stamp": )" << stamp << R"(, "pose": {"x": )" << x
-    << R"(, "y": 0.0, "theta": 0.0}, "velocity": {"v": 0.4, "omega": 0.0}, )"
-    << R"("goal": {"x": 20.0, "y": 0.0})" << extra << "}";
+    << R"(, "y": 0.0, "theta": 0.0}, "velocity": {"v": 0.4, "omega": 0.0})" << extra << "}";
   return s.str();
 }
 
@@ -59,7 +60,7 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
             true);
 
   std::atomic<bool> stop{false};
-  std::atomic<int> viewer_answers{0}, errors{0};
+  std::atomic<int> viewer_answers{0}, errors{0}, http_accepted{0};
   std::atomic<double> a_stamp{service.now()};  // A's newest sync, as its posters set it
   std::mutex mutex;
   std::vector<double> b_states, a_http_syncs, a_udp_syncs;
@@ -107,8 +108,8 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
       auto r = c.Post("/api/v1/robots/a/sync", sync_body(stamp, 3.0), "application/json");
       const double dt = since(t0);
       a_stamp = stamp;
-      if (!r || r->status != 200 || r->body.find("\"accepted\":true") == std::string::npos)
-        ++errors;
+      if (!r || r->status != 200) ++errors;
+      if (r && r->body.find("\"accepted\":true") != std::string::npos) ++http_accepted;
       {
         const std::lock_guard lock(mutex);
         a_http_syncs.push_back(dt);
@@ -117,7 +118,8 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
     }
   });
 
-  // A's syncs over UDP at 10 Hz: from sending until the service counts it accepted
+  // A's syncs over UDP at 10 Hz: from sending until the service has taken it (accepted, or
+  // stale when an HTTP one with a later stamp overtook it)
   threads.emplace_back([&] {
     const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
     sockaddr_in addr{};
@@ -125,11 +127,15 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
     addr.sin_port = htons(static_cast<std::uint16_t>(udp.port()));
     ::inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
     while (!stop) {
-      const std::uint64_t before = metrics.syncs("udp", SyncOutcome::accepted);
+      const auto taken = [&] {
+        return metrics.syncs("udp", SyncOutcome::accepted) +
+               metrics.syncs("udp", SyncOutcome::stale);
+      };
+      const std::uint64_t before = taken();
       const std::string d = sync_body(service.now() + 0.001, 3.0, R"(, "robot": "a")");
       const auto t0 = Clock::now();
       ::sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-      while (metrics.syncs("udp", SyncOutcome::accepted) == before && since(t0) < 5.0)
+      while (taken() == before && since(t0) < 5.0)
         std::this_thread::sleep_for(std::chrono::microseconds(200));
       {
         const std::lock_guard lock(mutex);
@@ -154,7 +160,11 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
       viewer_answers.load(), 1000 * b99, b_states.size(), 1000 * http99, a_http_syncs.size(),
       1000 * udp99, a_udp_syncs.size());
   EXPECT_EQ(errors.load(), 0);
-  EXPECT_GE(viewer_answers.load(), 2);  // A's viewers were served (and kept a core busy)
+  // nearly all were newer than the newest (a UDP one may overtake an HTTP one now and then)
+  EXPECT_GE(http_accepted.load(), static_cast<int>(a_http_syncs.size()) * 9 / 10);
+  EXPECT_GE(metrics.syncs("udp", SyncOutcome::accepted), a_udp_syncs.size() * 9 / 10);
+  EXPECT_GE(viewer_answers.load(), 2);       // A's viewers were served (and kept a core busy)
+  EXPECT_LE(viewer_answers.load(), 12 * 8);  // and their answers were long ones
   // the issue's figures, on 2 cores with the viewers' rollouts and this test's clients
   EXPECT_LE(b99, 0.050);
   EXPECT_LE(http99, 0.100);

@@ -29,12 +29,15 @@ double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
+// a sync of a robot at (x, 0) heading for (gx, 0); without a goal (gx < 0) PSS keeps sensing
+// and deciding for as long as it is rolled out, so an hour ahead costs seconds
 std::string sync_body(double stamp, double x, double gx = 20.0) {
   std::ostringstream s;
   s.precision(17);
   s << R"({"stamp": )" << stamp << R"(, "pose": {"x": )" << x
-    << R"(, "y": 0.0, "theta": 0.0}, "velocity": {"v": 0.4, "omega": 0.0}, "goal": {"x": )" << gx
-    << R"(, "y": 0.0}})";
+    << R"(, "y": 0.0, "theta": 0.0}, "velocity": {"v": 0.4, "omega": 0.0})";
+  if (gx >= 0.0) s << R"(, "goal": {"x": )" << gx << R"(, "y": 0.0})";
+  s << "}";
   return s.str();
 }
 
@@ -126,6 +129,7 @@ TEST(ServeLimits, TheConnectionLimitMakesRoomOrAnswers503) {
     c.send(test::post_request("/api/v1/robots/a/sync", sync_body(unix_now(), 3.0)));
     ASSERT_EQ(c.read_reply().status, 200);
   }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the server saw it close
   // four idle keep-alive connections; a fifth one is served and the first idle one closed
   std::vector<std::unique_ptr<test::RawClient>> idle;
   for (int i = 0; i < 4; ++i) {
@@ -147,7 +151,7 @@ TEST(ServeLimits, TheConnectionLimitMakesRoomOrAnswers503) {
   const double stamp = unix_now();
   {
     test::RawClient c(serve.port());
-    c.send(test::post_request("/api/v1/robots/a/sync", sync_body(stamp, 3.0)));
+    c.send(test::post_request("/api/v1/robots/a/sync", sync_body(stamp, 3.0, -1.0)));
     ASSERT_EQ(c.read_reply().status, 200);
   }
   std::vector<std::unique_ptr<test::RawClient>> busy;
@@ -225,7 +229,7 @@ TEST(ServeLimits, DescriptorsAndMemoryDoNotGrowWithRobots) {
   // 10 robots with 100 syncs and a predictor each
   ASSERT_EQ(post_many(serve.port(), robot_ids(0, 10), 100, stamp0), 0);
   ASSERT_EQ(ask_states(serve.port(), robot_ids(0, 10)), 0);
-  std::this_thread::sleep_for(std::chrono::seconds(6));  // the server trims its heap every 5 s
+  std::this_thread::sleep_for(std::chrono::seconds(1));  // (still well before their eviction)
   const double rss_10 = serve.rss_mib();
 
   // 990 more
@@ -248,8 +252,13 @@ TEST(ServeLimits, DescriptorsAndMemoryDoNotGrowWithRobots) {
       rss_10, rss_1000, rss_idle, baseline_fds, fds_1000);
   // the 4 posting connections may still be open (keep-alive) when counted
   EXPECT_LE(fds_1000, 64 + 4);
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer keeps freed memory in quarantine: the figure is the release build's
+  std::printf("(resident memory not checked under AddressSanitizer)\n");
+#else
   EXPECT_LE(rss_idle, rss_10 + 20.0);  // the issue's figure
   EXPECT_GT(rss_1000, rss_idle);       // there was something to give back
+#endif
 
   // and an evicted robot comes back from its log
   httplib::Client c("127.0.0.1", serve.port());

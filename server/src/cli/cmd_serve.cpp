@@ -82,7 +82,9 @@ int run_serve(int argc, char** argv) {
     std::cout << usage(
         "serve",
         "--world W [--port 8080] [--bind 127.0.0.1] [--udp-port N] [--sync-token TOKEN] "
-        "[--data-dir D] [--clock-offset S] [--gl osmesa|egl] [--render-threads 2] [--demo]",
+        "[--allow-anonymous-sync] [--data-dir D] [--log-max-mib 64] [--idle-evict 600] "
+        "[--max-future 60] [--max-connections 256] [--read-timeout 10] [--planner-cache-mib 64] "
+        "[--clock-offset S] [--gl osmesa|egl] [--render-threads 2] [--demo]",
         "Runs the PSS service: robots push sync messages (POST /api/v1/robots/ID/sync, or UDP);\n"
         "viewers get predicted states (/api/v1/robots/ID/state) and frames\n"
         "(/api/v1/robots/ID/frame.png); the browser viewer is at /. Stops on SIGINT/SIGTERM.",
