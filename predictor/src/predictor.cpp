@@ -1,6 +1,7 @@
 #include "pss/predictor/predictor.hpp"
 
 #include <cassert>
+#include <cmath>
 #include <string>
 
 #include "pss/predictor/extrapolation.hpp"
@@ -8,15 +9,27 @@
 
 namespace pss {
 
+namespace {
+
+// velocities decaying towards a standstill reach denormal values (1e-300 m/s): they are 0
+double flushed(double v) {
+  constexpr double kStill = 1e-12;
+  return std::abs(v) < kStill ? 0.0 : v;
+}
+
+}  // namespace
+
 nlohmann::ordered_json prediction_json(const PredictedState& s, std::string_view predictor) {
-  return {{"t", s.t},
-          {"x", s.pose.x},
-          {"y", s.pose.y},
-          {"theta", s.pose.theta},
-          {"v", s.v},
-          {"omega", s.omega},
-          {"since_sync", s.since_sync},
-          {"predictor", std::string(predictor)}};
+  nlohmann::ordered_json j = {{"t", s.t},
+                              {"x", s.pose.x},
+                              {"y", s.pose.y},
+                              {"theta", s.pose.theta},
+                              {"v", flushed(s.v)},
+                              {"omega", flushed(s.omega)},
+                              {"since_sync", s.since_sync},
+                              {"predictor", std::string(predictor)}};
+  if (s.spread) j["spread"] = *s.spread;
+  return j;
 }
 
 RolloutPredictor::RolloutPredictor(const DriveLimits& limits, double step_dt)
@@ -27,6 +40,11 @@ RolloutPredictor::RolloutPredictor(const DriveLimits& limits, double step_dt)
 void RolloutPredictor::sync(const SyncMessage& m) {
   sync_ = m;
   learn(m);
+  restart();
+}
+
+void RolloutPredictor::resynchronise(const SyncMessage& m) {
+  sync_ = m;
   restart();
 }
 
@@ -50,7 +68,7 @@ PredictedState RolloutPredictor::predict(double t) {
   const double since = t - sync_->stamp;
   if (since <= 0.0) {
     const RobotState s = sync_->state();
-    return {t, {s.pose.x, s.pose.y, wrap_angle(s.pose.theta)}, s.v, s.omega, since};
+    return {t, {s.pose.x, s.pose.y, wrap_angle(s.pose.theta)}, s.v, s.omega, since, {}};
   }
 
   // an earlier time than the rollout has reached: start over from the sync
@@ -68,7 +86,7 @@ PredictedState RolloutPredictor::predict(double t) {
     ensure_command();
     s = step_motion(state_, acc_, rest, limits_);
   }
-  return {t, s.pose, s.v, s.omega, since};
+  return {t, s.pose, s.v, s.omega, since, {}};
 }
 
 std::unique_ptr<Predictor> make_predictor(std::string_view kind, const World& world,
