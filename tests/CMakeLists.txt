@@ -18,7 +18,7 @@ function(pss_add_test name)
   if(T_SERIAL)
     set(serial RUN_SERIAL TRUE)
   endif()
-  gtest_discover_tests(${name} PROPERTIES ENVIRONMENT "${PSS_TEST_ENV}" ${serial}
+  gtest_discover_tests(${name} PROPERTIES ${serial} ENVIRONMENT "${PSS_TEST_ENV}"
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -97,6 +97,14 @@ GreyImage read_pnm(const std::filesystem::path& path) {
   }
   if (w <= 0 || h <= 0 || maxval <= 0 || maxval > 65535 || double(w) * h > 4.0e8)
     throw Error(where + ": corrupt PGM header");
+  // the pixels must be in the file before they are given memory (P5: 1 or 2 bytes each, P2: a
+  // digit and a separator at least)
+  const std::streampos header_end = in.tellg();
+  in.seekg(0, std::ios::end);
+  const double left = static_cast<double>(in.tellg() - header_end);
+  in.seekg(header_end);
+  if (double(w) * h * (magic == "P5" ? (maxval < 256 ? 1 : 2) : 2) > left + 1)
+    throw Error(where + ": truncated PGM data");
   GreyImage img{w, h, std::vector<float>(static_cast<std::size_t>(w) * h)};
   if (magic == "P5") {
     const int bytes = maxval < 256 ? 1 : 2;
@@ -127,9 +135,14 @@ GreyImage read_png_grey(const std::filesystem::path& path) {
   if (!png_image_begin_read_from_stdio(&image, file.get()))
     throw Error(where + ": not a readable PNG (" + image.message + ")");
   image.format = PNG_FORMAT_GRAY;
-  if (double(image.width) * image.height > 4.0e8) {
+  // within the size limit, and within what the file can hold: deflate compresses at most
+  // 1032:1 (a header that claims more is corrupt; checked before the pixels get memory)
+  std::error_code ec;
+  const double bytes = static_cast<double>(std::filesystem::file_size(path, ec));
+  if (double(image.width) * image.height > 4.0e8 ||
+      double(image.width) * image.height > 1100.0 * bytes) {
     png_image_free(&image);
-    throw Error(where + ": image too large");
+    throw Error(where + ": image too large for its file (corrupt PNG)");
   }
   std::vector<unsigned char> buffer(PNG_IMAGE_SIZE(image));
   if (!png_image_finish_read(&image, nullptr, buffer.data(), 0, nullptr))

@@ -65,18 +65,9 @@ const char* status_message(int status) {
   }
 }
 
-// a reply's velocities: values this small are rounding left over from a decay to zero
-double flushed(double v) {
-  constexpr double kTiny = 1e-12;  // m/s or rad/s: far below anything a robot does
-  return std::abs(v) < kTiny ? 0.0 : v;
-}
-
 nlohmann::ordered_json state_json(const Prediction& p, const PredictedState& s,
                                   const std::string& predictor) {
-  PredictedState shown = s;
-  shown.v = flushed(s.v);
-  shown.omega = flushed(s.omega);
-  nlohmann::ordered_json j = prediction_json(shown, predictor);
+  nlohmann::ordered_json j = prediction_json(s, predictor);  // tiny velocities flushed to 0
   j["robot"] = p.robot;
   j["stamp"] = p.sync.stamp;
   if (p.sync.seq) j["seq"] = *p.sync.seq;

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -131,6 +132,19 @@ TEST_F(ServerTest, StaleSyncsAreDroppedAndCounted) {
             std::string::npos);
 }
 
+TEST_F(ServerTest, TinyVelocitiesAreZeroInReplies) {
+  start();
+  // a sync turning at -8.7e-181 rad/s, asked at its own stamp: the reply says 0
+  ASSERT_EQ(post_sync("r", R"({"stamp": 10, "pose": {"x": 3, "y": 0, "theta": 0},
+                              "velocity": {"v": 1e-300, "omega": -8.7e-181}})")
+                ->status,
+            200);
+  const auto state = get_json("/api/v1/robots/r/state?t=10&predictor=extrapolation");
+  EXPECT_EQ(state["omega"].get<double>(), 0.0);
+  EXPECT_EQ(state["v"].get<double>(), 0.0);
+  EXPECT_FALSE(std::signbit(state["omega"].get<double>()));
+}
+
 TEST_F(ServerTest, SilentRobotWithoutTimeIsClamped) {
   start();
   ASSERT_EQ(post_sync("old", sync_body(kNow - 5000.0, 3.0, 0.0, 0.0))->status, 200);
@@ -177,15 +191,10 @@ TEST_F(ServerTest, StateEqualsPssPredictOnTheSameLog) {
       t << expected["t"].get<double>();
       const auto got =
           get_json("/api/v1/robots/rhino/state?predictor=" + predictor + "&t=" + t.str());
-      // the same code on the same messages: equal to the last bit (JSON doubles round-trip),
-      // but for the velocities that the service's replies flush to zero below 1e-12
-      for (const char* field : {"t", "x", "y", "theta", "v", "omega", "since_sync"}) {
-        double want = expected[field].get<double>();
-        if ((std::string(field) == "v" || std::string(field) == "omega") && std::abs(want) < 1e-12)
-          want = 0.0;
-        EXPECT_EQ(got[field].get<double>(), want)
+      // the same code on the same messages: equal to the last bit (JSON doubles round-trip)
+      for (const char* field : {"t", "x", "y", "theta", "v", "omega", "since_sync"})
+        EXPECT_EQ(got[field].get<double>(), expected[field].get<double>())
             << predictor << " " << field << " at t=" << t.str();
-      }
       EXPECT_EQ(got["predictor"], predictor);
       ++n;
     }
