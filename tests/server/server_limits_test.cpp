@@ -158,7 +158,7 @@ TEST(ServeLimits, TheConnectionLimitMakesRoomOrAnswers503) {
   for (int i = 0; i < 4; ++i) {
     busy.push_back(std::make_unique<test::RawClient>(serve.port()));
     busy.back()->send(test::get_request("/api/v1/robots/a/state?t=" +
-                                        test::exact(stamp + 3600.0 - 300.0 * (i % 2))));
+                                        test::exact(stamp + 3599.0 - 300.0 * (i % 2))));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // all four taken by workers
   test::RawClient extra(serve.port());
