@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <new>
+#include <optional>
 
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/image.hpp"
@@ -118,15 +119,30 @@ std::shared_future<PngPtr> RenderPool::frame(const std::string& key,
   metrics_.count_frame_cache(false);
   std::unique_lock lock(mutex_);
   if (const auto it = in_flight_.find(key); it != in_flight_.end()) return it->second;
-  // the queue's capacity, and the client's share of it
+  // the queue's capacity, and the client's share of it: beyond its share a client may only use
+  // what nobody else waits for, and a client within its share takes the place of the newest job
+  // of the client with the most waiting when the queue is full
   const std::size_t share = std::max<std::size_t>(1, options_.queue_capacity / 4);
   auto& queue = queues_[client];
-  if (waiting_ >= options_.queue_capacity || queue.size() >= share) {
+  const bool others_waiting = waiting_ > queue.size();
+  std::optional<Pending> displaced;
+  if (waiting_ >= options_.queue_capacity && queue.size() < share) {
+    auto heaviest = queues_.end();
+    for (auto it = queues_.begin(); it != queues_.end(); ++it)
+      if (heaviest == queues_.end() || it->second.size() > heaviest->second.size()) heaviest = it;
+    if (heaviest != queues_.end() && heaviest->second.size() > share) {
+      displaced = std::move(heaviest->second.back());
+      heaviest->second.pop_back();
+      in_flight_.erase(displaced->key);
+      --waiting_;
+    }
+  }
+  if (waiting_ >= options_.queue_capacity || (queue.size() >= share && others_waiting)) {
     const bool mine = queue.size() >= share;
     if (queue.empty()) queues_.erase(client);
     lock.unlock();
     metrics_.count_render_rejected();
-    throw ServiceError(503, mine ? "this client has " + std::to_string(share) +
+    throw ServiceError(503, mine ? "this client has " + std::to_string(queue.size()) +
                                        " frames waiting already; retry shortly"
                                  : std::string("the render queue is full; retry shortly"));
   }
@@ -137,6 +153,11 @@ std::shared_future<PngPtr> RenderPool::frame(const std::string& key,
   queue.push_back(std::move(pending));
   ++waiting_;
   lock.unlock();
+  if (displaced) {
+    metrics_.count_render_rejected();
+    displaced->promise.set_exception(std::make_exception_ptr(
+        ServiceError(503, "the render queue is full; this client had the most waiting")));
+  }
   wake_.notify_one();
   return future;
 }

@@ -16,6 +16,7 @@
 #include "pss/server/metrics.hpp"
 #include "pss/server/render_pool.hpp"
 #include "pss/server/service.hpp"
+#include "server/serve_process.hpp"
 
 // after Eigen (see http_server.cpp)
 #include <httplib.h>
@@ -124,6 +125,39 @@ TEST_F(RenderServerTest, AFullQueueAnswers503WithRetryAfter) {
   EXPECT_EQ(retry_after.load(), busy.load());
   auto after = get("/api/v1/robots/r/frame.png?width=64&height=48");
   EXPECT_EQ(after->status, 200);  // and it recovers
+}
+
+// One client flooding the render queue with distinct frames does not lock another out: the
+// queue is shared in turns across client addresses (127.0.0.2 is this machine too).
+TEST_F(RenderServerTest, TheRenderQueueIsFairAcrossClients) {
+  start(/*queue_capacity=*/8, /*threads=*/1);
+  std::atomic<bool> stop{false};
+  std::atomic<int> greedy_ok{0}, greedy_busy{0};
+  std::vector<std::thread> greedy;
+  for (int g = 0; g < 12; ++g) {
+    greedy.emplace_back([&, g] {
+      for (int k = 0; !stop; ++k) {
+        test::RawClient c(port_, "127.0.0.2");
+        c.send(test::get_request("/api/v1/robots/r/frame.png?width=320&height=240&t=" +
+                                 std::to_string(100.0 + 0.05 * (g + 12 * k))));
+        const int status = c.read_reply(60.0).status;
+        ++(status == 200 ? greedy_ok : greedy_busy);
+      }
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the flood is on
+  int polite_ok = 0;
+  for (int k = 0; k < 10; ++k) {
+    test::RawClient c(port_, "127.0.0.1");
+    c.send(test::get_request("/api/v1/robots/r/frame.png?width=320&height=240&t=" +
+                             std::to_string(200.0 + 0.05 * k)));
+    polite_ok += c.read_reply(60.0).status == 200 ? 1 : 0;
+  }
+  stop = true;
+  for (auto& t : greedy) t.join();
+  EXPECT_EQ(polite_ok, 10);          // every polite request was drawn
+  EXPECT_GT(greedy_busy.load(), 0);  // while the flood was turned away beyond its share
+  EXPECT_GT(greedy_ok.load(), 0);    // and still served in its turn
 }
 
 TEST(FrameCache, EvictsTheLeastRecentlyUsedWithinItsBytes) {

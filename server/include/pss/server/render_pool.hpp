@@ -1,8 +1,9 @@
 // Rendering off the request threads: a pool of render workers, each owning its own Renderer and
 // so its own GL context (one context per thread, see gl_context.hpp), fed from a bounded queue
 // that is fair across clients: each client (its address) has a queue of its own, the workers
-// take from the clients in turn, and one client may have at most a quarter of the capacity
-// waiting. A full queue answers ServiceError 503 at once instead of growing the latency without
+// take from the clients in turn, a client beyond a quarter of the capacity may only use what
+// nobody else waits for, and when the queue is full a client within its quarter takes the place
+// of the newest job of the client with the most waiting (that request answers 503). A full queue answers ServiceError 503 at once instead of growing the latency without
 // bound. Encoded PNGs are cached by key (robot, sync, quantised time, camera, size, predictor)
 // in an LRU bounded in bytes, and identical requests that arrive while the frame is being drawn
 // wait for that one render instead of queueing another.
