@@ -24,7 +24,8 @@ seconds=$(python3 -c "import sys; print(max(1, round(float(sys.argv[1]) * 60)))"
 "$root/scripts/setup.sh"
 build=${PSS_FUZZ_BUILD_DIR:-$root/build-fuzz}
 if [[ ! -f "$build/CMakeCache.txt" ]]; then
-  CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=None \
+    "-DCMAKE_CXX_FLAGS=-O1 -g1" \
     -DBUILD_TESTING=OFF -DPSS_FUZZ=ON -DPSS_BUILD_BENCHMARKS=OFF
 fi
 cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]/#/pss_fuzz_}"
