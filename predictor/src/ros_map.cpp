@@ -2,6 +2,7 @@
 
 #include <png.h>
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstdio>
@@ -204,6 +205,15 @@ RosMap load_ros_map(const std::filesystem::path& yaml_path) {
   const std::string ext = map.image.extension().string();
   const GreyImage img =
       (ext == ".png" || ext == ".PNG") ? read_png_grey(map.image) : read_pnm(map.image);
+
+  // a map within 1000 km of its frame's origin: its walls are single-precision meshes (a
+  // resolution of 4e104 m made them infinite; found by the ros_map fuzz target)
+  constexpr double kMaxExtent = 1e6;  // metres
+  const double extent = std::max(std::abs(map.origin.x()), std::abs(map.origin.y())) +
+                        std::max(img.width, img.height) * map.resolution;
+  if (!(extent <= kMaxExtent))
+    throw Error(where + ": the map reaches " + std::to_string(extent) +
+                " m from its origin (at most 1e6 m: check 'resolution' and 'origin')");
 
   // occupancy as map_server computes it: p = (1 - value) unless negated; occupied above the
   // threshold
