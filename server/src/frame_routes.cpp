@@ -14,6 +14,8 @@
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/camera.hpp"
 #include "pss/renderer/jpeg.hpp"
+#include "format.hpp"
+#include "pss/server/query.hpp"
 #include "pss/server/render_pool.hpp"
 #include "pss/server/service.hpp"
 
@@ -25,22 +27,6 @@ namespace pss {
 namespace {
 
 constexpr const char* kBoundary = "pssframe";
-
-std::string fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-int integer_param(const httplib::Request& req, const char* name, int fallback, int lo, int hi) {
-  if (!req.has_param(name)) return fallback;
-  const std::string text = req.get_param_value(name);
-  const double v = parse_query_number(text, name);
-  if (v != std::floor(v) || v < lo || v > hi)
-    throw ServiceError(400, std::string(name) + ": expected an integer " + std::to_string(lo) +
-                                ".." + std::to_string(hi) + ", got '" + text.substr(0, 32) + "'");
-  return static_cast<int>(v);
-}
 
 // what is drawn over the world
 struct Overlays {
@@ -118,27 +104,27 @@ void FrameRoutes::stop() {
 
 FrameRoutes::Params FrameRoutes::parse(const httplib::Request& req, bool stream) const {
   const World& world = service_.world();
+  const Query query(req.params);
   Params q;
-  q.width = integer_param(req, "width", 640, 1, options_.max_width);
-  q.height = integer_param(req, "height", 480, 1, options_.max_height);
-  if (req.has_param("predictor")) q.predictor = req.get_param_value("predictor");
-  if (q.predictor != "pss" && q.predictor != "extrapolation" && q.predictor != "both")
-    throw ServiceError(400, "predictor: expected pss, extrapolation or both, got '" +
-                                q.predictor.substr(0, 32) + "'");
-  q.camera = req.has_param("camera") ? req.get_param_value("camera") : default_camera(world);
+  q.width = static_cast<int>(
+      query.integer("width", 640, static_cast<std::size_t>(options_.max_width)));
+  q.height = static_cast<int>(
+      query.integer("height", 480, static_cast<std::size_t>(options_.max_height)));
+  q.predictor = query.predictor(true);
+  q.camera = query.text("camera", default_camera(world));
   const auto names = camera_names(world);
   if (std::find(names.begin(), names.end(), q.camera) == names.end())
     throw ServiceError(400, "camera: no camera '" + q.camera.substr(0, 64) + "'");
-  if (req.has_param("t")) {
+  if (query.has("t")) {
     if (stream)
       throw ServiceError(400,
                          "t: a stream shows the server's now; t is for frame.png and "
                          "frame.jpg");
-    q.t = parse_query_number(req.get_param_value("t"), "t");
+    q.t = query.number("t");
   }
-  if (req.has_param("overlays")) q.overlays = Overlays::parse(req.get_param_value("overlays"));
-  q.quality = integer_param(req, "quality", kDefaultJpegQuality, 1, 100);
-  if (req.has_param("fps")) q.fps = parse_query_number(req.get_param_value("fps"), "fps");
+  if (query.has("overlays")) q.overlays = Overlays::parse(query.text("overlays"));
+  q.quality = static_cast<int>(query.integer("quality", kDefaultJpegQuality, 100));
+  if (const auto fps = query.number("fps")) q.fps = *fps;
   return q;
 }
 
@@ -160,19 +146,21 @@ void FrameRoutes::frame(const std::string& robot, const httplib::Request& req,
   if (pool_ == nullptr) throw ServiceError(503, "rendering is off in this server");
 
   // the same prediction, view and format: the same ETag (and a 304 for a client that has it)
-  const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" + fmt(p.sync.stamp) +
-                          "|" + fmt(p.t) + "|" + q.key(format);
+  const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" + format_exact(p.sync.stamp) +
+                          "|" + format_exact(p.t) + "|" + q.key(format);
   char etag[32];
   std::snprintf(etag, sizeof etag, "\"%016zx\"", std::hash<std::string>{}(key));
   res.set_header("ETag", etag);
   res.set_header("Cache-Control", "no-cache");
-  res.set_header("X-PSS-Time", fmt(p.t));
+  res.set_header("X-PSS-Time", format_exact(p.t));
   if (req.get_header_value("If-None-Match") == etag) {
     res.status = 304;
     return;
   }
+  // drawn by the pool, queued as this client's
   auto frame = pool_->frame(
-      key, [&] { return frame_job(p, q, service_.world(), service_.planner(), format, true); });
+      key, [&] { return frame_job(p, q, service_.world(), service_.planner(), format, true); },
+      req.remote_addr);
   if (frame.wait_for(std::chrono::duration<double>(options_.frame_timeout)) !=
       std::future_status::ready)
     throw ServiceError(503, "the frame took too long");
@@ -192,20 +180,21 @@ void FrameRoutes::mjpeg(const std::string& robot, const httplib::Request& req,
   service_.predict(robot, std::nullopt, false, true);
   if (pool_ == nullptr) throw ServiceError(503, "rendering is off in this server");
 
-  // a channel's frame: the robot at the server's now, rendered by a worker, never cached
-  StreamRenderer render = [this, robot, q]() -> StreamFrame {
+  // a channel's frame: the robot at the server's now, rendered by a worker (queued as the
+  // channel's: each channel is a client of the render queue), never cached
+  const std::string channel = robot + "|" + q.key(FrameFormat::jpeg);
+  StreamRenderer render = [this, robot, q, channel]() -> StreamFrame {
     const Prediction p = service_.predict(robot, std::nullopt, q.pss(), q.extrapolation());
     const std::string key = "stream|" + p.robot + "|" + std::to_string(p.generation) + "|" +
-                            fmt(p.t) + "|" + q.key(FrameFormat::jpeg);
+                            format_exact(p.t) + "|" + q.key(FrameFormat::jpeg);
     auto frame = pool_->frame(key, [&] {
       return frame_job(p, q, service_.world(), service_.planner(), FrameFormat::jpeg, false);
-    });
+    }, "stream " + channel);
     if (frame.wait_for(std::chrono::duration<double>(options_.frame_timeout)) !=
         std::future_status::ready)
       throw ServiceError(503, "the frame took too long");
     return StreamFrame{frame.get(), p.t, 0};
   };
-  const std::string channel = robot + "|" + q.key(FrameFormat::jpeg);
   std::shared_ptr<StreamHub::Stream> stream = streams_.open(channel, q.fps, std::move(render));
 
   // each part: its own headers (X-Timestamp: the robot time shown, as web_video_server sends)
@@ -222,7 +211,7 @@ void FrameRoutes::mjpeg(const std::string& robot, const httplib::Request& req,
         const std::string head =
             std::string("--") + kBoundary +
             "\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(f->bytes->size()) +
-            "\r\nX-Timestamp: " + fmt(f->t) + "\r\n\r\n";
+            "\r\nX-Timestamp: " + format_exact(f->t) + "\r\n\r\n";
         return sink.write(head.data(), head.size()) &&
                sink.write(reinterpret_cast<const char*>(f->bytes->data()), f->bytes->size()) &&
                sink.write("\r\n", 2);
@@ -231,8 +220,11 @@ void FrameRoutes::mjpeg(const std::string& robot, const httplib::Request& req,
 
 void FrameRoutes::plan(const httplib::Request& req, httplib::Response& res) {
   const World& world = service_.world();
-  const int width = integer_param(req, "width", 640, 1, options_.max_width);
-  const int height = integer_param(req, "height", 480, 1, options_.max_height);
+  const Query query(req.params);
+  const auto width =
+      static_cast<int>(query.integer("width", 640, static_cast<std::size_t>(options_.max_width)));
+  const auto height = static_cast<int>(
+      query.integer("height", 480, static_cast<std::size_t>(options_.max_height)));
   if (pool_ == nullptr) throw ServiceError(503, "rendering is off in this server");
 
   // the world rectangle the top camera shows: its clip-space corners taken back to the floor
@@ -253,7 +245,7 @@ void FrameRoutes::plan(const httplib::Request& req, httplib::Response& res) {
     job.width = width;
     job.height = height;
     return job;
-  });
+  }, req.remote_addr);
   if (frame.wait_for(std::chrono::duration<double>(options_.frame_timeout)) !=
       std::future_status::ready)
     throw ServiceError(503, "the frame took too long");
@@ -264,7 +256,7 @@ void FrameRoutes::plan(const httplib::Request& req, httplib::Response& res) {
 namespace {
 
 std::string topic_robot(const httplib::Request& req) {
-  std::string topic = req.has_param("topic") ? req.get_param_value("topic") : "";
+  std::string topic = Query(req.params).text("topic");
   if (!topic.empty() && topic.front() == '/') topic.erase(0, 1);
   if (topic.empty()) throw ServiceError(400, "topic: expected the robot id (?topic=ID)");
   return topic;
@@ -312,7 +304,7 @@ void FrameRoutes::snapshot(const httplib::Request& req, httplib::Response& res) 
 
 void FrameRoutes::stream(const httplib::Request& req, httplib::Response& res) {
   const std::string robot = topic_robot(req);
-  const std::string type = req.has_param("type") ? req.get_param_value("type") : "mjpeg";
+  const std::string type = Query(req.params).text("type", "mjpeg");
   if (type != "mjpeg")
     throw ServiceError(400,
                        "type: only mjpeg streams are served, got '" + type.substr(0, 32) + "'");

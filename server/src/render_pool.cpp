@@ -4,8 +4,10 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <new>
+#include <optional>
 
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/image.hpp"
@@ -40,35 +42,21 @@ template struct MappedAllocator<std::uint8_t>;
 
 FramePtr FrameCache::get(const std::string& key) {
   const std::lock_guard lock(mutex_);
-  const auto it = index_.find(key);
-  if (it == index_.end()) return nullptr;
-  lru_.splice(lru_.begin(), lru_, it->second);
-  return it->second->second;
+  const FramePtr* frame = lru_.get(key);
+  return frame == nullptr ? nullptr : *frame;
 }
 
 void FrameCache::put(const std::string& key, FramePtr frame) {
   const std::lock_guard lock(mutex_);
   const std::size_t size = frame->size() + key.size();
   if (size > capacity_) return;
-  if (const auto it = index_.find(key); it != index_.end()) {
-    bytes_ -= it->second->second->size() + key.size();
-    lru_.erase(it->second);
-    index_.erase(it);
-  }
-  lru_.emplace_front(key, std::move(frame));
-  index_[key] = lru_.begin();
-  bytes_ += size;
-  while (bytes_ > capacity_) {
-    const auto& last = lru_.back();
-    bytes_ -= last.second->size() + last.first.size();
-    index_.erase(last.first);
-    lru_.pop_back();
-  }
+  lru_.put(key, std::move(frame), size);
+  lru_.shrink_to(capacity_);
 }
 
 std::size_t FrameCache::bytes() const {
   const std::lock_guard lock(mutex_);
-  return bytes_;
+  return lru_.cost();
 }
 
 std::size_t FrameCache::entries() const {
@@ -110,16 +98,19 @@ RenderPool::~RenderPool() {
   }
   wake_.notify_all();
   for (auto& w : workers_) w.join();
-  for (auto& p : queue_) p.promise.set_exception(std::make_exception_ptr(Error("server stopping")));
+  for (auto& [client, queue] : queues_)
+    for (auto& p : queue)
+      p.promise.set_exception(std::make_exception_ptr(Error("server stopping")));
 }
 
 std::size_t RenderPool::queue_depth() const {
   const std::lock_guard lock(mutex_);
-  return queue_.size();
+  return waiting_;
 }
 
 std::shared_future<FramePtr> RenderPool::frame(const std::string& key,
-                                               const std::function<FrameJob()>& job) {
+                                               const std::function<FrameJob()>& job,
+                                               const std::string& client) {
   if (FramePtr hit = cache_.get(key)) {
     metrics_.count_frame_cache(true);
     std::promise<FramePtr> ready;
@@ -129,16 +120,45 @@ std::shared_future<FramePtr> RenderPool::frame(const std::string& key,
   metrics_.count_frame_cache(false);
   std::unique_lock lock(mutex_);
   if (const auto it = in_flight_.find(key); it != in_flight_.end()) return it->second;
-  if (queue_.size() >= options_.queue_capacity) {
+  // the queue's capacity, and the client's share of it: beyond its share a client may only use
+  // what nobody else waits for, and a client within its share takes the place of the newest job
+  // of the client with the most waiting when the queue is full
+  const std::size_t share = std::max<std::size_t>(1, options_.queue_capacity / 4);
+  auto& queue = queues_[client];
+  const bool others_waiting = waiting_ > queue.size();
+  std::optional<Pending> displaced;
+  if (waiting_ >= options_.queue_capacity && queue.size() < share) {
+    auto heaviest = queues_.end();
+    for (auto it = queues_.begin(); it != queues_.end(); ++it)
+      if (heaviest == queues_.end() || it->second.size() > heaviest->second.size()) heaviest = it;
+    if (heaviest != queues_.end() && heaviest->second.size() > share) {
+      displaced = std::move(heaviest->second.back());
+      heaviest->second.pop_back();
+      in_flight_.erase(displaced->key);
+      --waiting_;
+    }
+  }
+  if (waiting_ >= options_.queue_capacity || (queue.size() >= share && others_waiting)) {
+    const std::size_t mine = queue.size();
+    if (queue.empty()) queues_.erase(client);
     lock.unlock();
     metrics_.count_render_rejected();
-    throw ServiceError(503, "the render queue is full; retry shortly");
+    throw ServiceError(503, mine >= share ? "this client has " + std::to_string(mine) +
+                                                " frames waiting already; retry shortly"
+                                          : std::string("the render queue is full; retry shortly"));
   }
   Pending pending{key, job(), {}};
   auto future = pending.promise.get_future().share();
   in_flight_.emplace(key, future);
-  queue_.push_back(std::move(pending));
+  if (queue.empty()) turns_.push_back(client);
+  queue.push_back(std::move(pending));
+  ++waiting_;
   lock.unlock();
+  if (displaced) {
+    metrics_.count_render_rejected();
+    displaced->promise.set_exception(std::make_exception_ptr(
+        ServiceError(503, "the render queue is full; this client had the most waiting")));
+  }
   wake_.notify_one();
   return future;
 }
@@ -154,10 +174,19 @@ void RenderPool::work(std::promise<void> started) {
   }
   for (;;) {
     std::unique_lock lock(mutex_);
-    wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+    wake_.wait(lock, [&] { return stopping_ || waiting_ > 0; });
     if (stopping_) return;
-    Pending p = std::move(queue_.front());
-    queue_.pop_front();
+    // the next client's oldest job; the client goes to the back of the line
+    const std::string client = std::move(turns_.front());
+    turns_.pop_front();
+    auto& queue = queues_.at(client);
+    Pending p = std::move(queue.front());
+    queue.pop_front();
+    --waiting_;
+    if (queue.empty())
+      queues_.erase(client);
+    else
+      turns_.push_back(client);
     lock.unlock();
 
     // draw, encode, cache, then let the waiting requests go

@@ -1,16 +1,20 @@
 // Rendering off the request threads: a pool of render workers, each owning its own Renderer and
-// so its own GL context (one context per thread, see gl_context.hpp), fed from one bounded
-// queue. A full queue answers ServiceError 503 at once instead of growing the latency without
-// bound. Encoded frames (PNG or JPEG) are cached by key (robot, sync, quantised time, camera,
-// size, predictor, format) in an LRU bounded in bytes, and identical requests that arrive while
-// the frame is being drawn wait for that one render instead of queueing another.
+// so its own GL context (one context per thread, see gl_context.hpp), fed from a bounded queue
+// that is fair across clients: each client (its address) has a queue of its own, the workers
+// take from the clients in turn, a client beyond a quarter of the capacity may only use what
+// nobody else waits for, and when the queue is full a client within its quarter takes the place
+// of the newest job of the client with the most waiting (that request answers 503). A full queue
+// answers ServiceError 503 at once instead of growing the latency without bound. Encoded frames
+// (PNG or JPEG) are cached by key (robot, sync, quantised time, camera, size, predictor, format)
+// in an LRU bounded in bytes, and identical requests that arrive while the frame is being drawn
+// wait for that one render instead of queueing another.
 #pragma once
 
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <future>
-#include <list>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -18,6 +22,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "pss/predictor/lru_cache.hpp"
 #include "pss/predictor/scene.hpp"
 #include "pss/renderer/gl_context.hpp"
 
@@ -55,12 +60,9 @@ class FrameCache {
   std::size_t capacity() const { return capacity_; }
 
  private:
-  using Entry = std::pair<std::string, FramePtr>;
   mutable std::mutex mutex_;
   std::size_t capacity_;
-  std::size_t bytes_ = 0;
-  std::list<Entry> lru_;  // most recently used first
-  std::unordered_map<std::string, std::list<Entry>::iterator> index_;
+  LruCache<std::string, FramePtr> lru_;  // cost: the frame's and the key's size
 };
 
 enum class FrameFormat { png, jpeg };
@@ -79,7 +81,8 @@ struct FrameJob {
 struct RenderPoolOptions {
   int threads = 2;
   GlBackend backend = GlBackend::osmesa;
-  std::size_t queue_capacity = 32;  // jobs waiting (not counting those being drawn)
+  std::size_t queue_capacity = 32;  // jobs waiting (not counting those being drawn); a client
+                                    // may have a quarter of them (at least one) waiting
   double cache_mib = 32.0;
 };
 
@@ -93,9 +96,11 @@ class RenderPool {
   RenderPool& operator=(const RenderPool&) = delete;
 
   // The encoded frame for `key`: cached, shared with an identical render in flight, or drawn from
-  // job() by a worker. Throws ServiceError 503 when the queue is full. The future throws
-  // pss::Error when the render fails (an unknown camera, say).
-  std::shared_future<FramePtr> frame(const std::string& key, const std::function<FrameJob()>& job);
+  // job() by a worker, queued as `client`'s. Throws ServiceError 503 when the queue, or the
+  // client's share of it, is full. The future throws pss::Error when the render fails (an
+  // unknown camera, say).
+  std::shared_future<FramePtr> frame(const std::string& key, const std::function<FrameJob()>& job,
+                                     const std::string& client = {});
 
   std::size_t queue_depth() const;
   const FrameCache& cache() const { return cache_; }
@@ -115,7 +120,9 @@ class RenderPool {
   FrameCache cache_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;
-  std::deque<Pending> queue_;
+  std::map<std::string, std::deque<Pending>> queues_;  // by client, none empty
+  std::deque<std::string> turns_;  // the clients with jobs waiting, the next to be served first
+  std::size_t waiting_ = 0;
   std::unordered_map<std::string, std::shared_future<FramePtr>> in_flight_;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
