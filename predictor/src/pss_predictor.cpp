@@ -190,12 +190,10 @@ void PssPredictor::learn(const SyncMessage& m) {
 }
 
 void PssPredictor::enable_spread(bool on) {
+  // once built, the members stay (following every sync) so that asking again costs no rebuild;
+  // while the spread is off they are not rolled out
   spread_ = on;
-  if (!on) {
-    ensemble_.clear();
-    return;
-  }
-  if (ensemble_.empty()) build_ensemble();
+  if (on && ensemble_.empty()) build_ensemble();
 }
 
 void PssPredictor::build_ensemble() {

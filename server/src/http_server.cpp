@@ -115,8 +115,9 @@ void get_robots(const HttpContext& ctx, const Request&, Response& res) {
 void get_state(const HttpContext& ctx, const Request& req, Response& res) {
   const Query q(req.params);
   const std::string predictor = q.predictor(false);
+  // the spread is PSS's (extrapolation has none: asked for it, the reply has no "spread")
   const Prediction p = ctx.service.predict(req.matches[1].str(), q.number("t"), predictor == "pss",
-                                           predictor == "extrapolation");
+                                           predictor == "extrapolation", 0.0, q.flag("spread"));
   const auto& state = predictor == "pss" ? *p.pss : *p.extrapolation;
   res.set_content(state_json(p, state, predictor).dump(), "application/json");
 }

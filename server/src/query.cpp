@@ -37,6 +37,15 @@ std::size_t Query::integer(const char* name, std::size_t fallback, std::size_t m
   return static_cast<std::size_t>(v);
 }
 
+bool Query::flag(const char* name, bool fallback) const {
+  const auto it = params_.find(name);
+  if (it == params_.end()) return fallback;
+  if (it->second == "1" || it->second == "true") return true;
+  if (it->second == "0" || it->second == "false") return false;
+  throw ServiceError(400, std::string(name) + ": expected 1, 0, true or false, got '" +
+                              it->second.substr(0, 32) + "'");
+}
+
 std::string Query::predictor(bool allow_both) const {
   const std::string p = text("predictor", "pss");
   if (p == "pss" || p == "extrapolation" || (allow_both && p == "both")) return p;

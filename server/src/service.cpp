@@ -254,7 +254,7 @@ SyncResult Service::submit_sync(std::string_view robot, std::string_view body,
 }
 
 Prediction Service::predict(std::string_view robot, std::optional<double> t, bool want_pss,
-                            bool want_extrapolation, double quantum) {
+                            bool want_extrapolation, double quantum, bool want_spread) {
   const SessionPtr s = find(robot);
   if (s == nullptr) throw ServiceError(404, "no robot '" + std::string(robot) + "'");
   // viewers of this robot wait for each other here, syncs never do
@@ -303,6 +303,7 @@ Prediction Service::predict(std::string_view robot, std::optional<double> t, boo
   // catch up and roll out, under the predictor lock only
   if (want_pss) {
     if (rebuild_pss) s->pss = make_predictor("pss", world_, planner_);
+    s->pss->enable_spread(want_spread);
     feed(*s->pss, pss_feed);
     s->pss_seen = p.generation;
     p.pss = s->pss->predict(p.t);

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -70,6 +71,17 @@ class ServerTest : public test::OfficeTest {
     if (!token.empty()) headers.emplace("Authorization", "Bearer " + token);
     return client().Post(("/api/v1/robots/" + robot + "/sync").c_str(), headers, body,
                          "application/json");
+  }
+  // four syncs of robot "rhino", posted and written to `log` as pss predict reads them
+  void post_rhino_log(const std::filesystem::path& log) const {
+    std::ofstream out(log);
+    const double stamps[] = {100.0, 101.5, 103.25, 104.0};
+    for (int i = 0; i < 4; ++i) {
+      const std::string body = sync_body(stamps[i], 2.5 + 0.6 * i, 0.05 * i, 0.45,
+                                         R"(, "robot": "rhino", "seq": )" + std::to_string(i));
+      out << body << "\n";
+      ASSERT_EQ(post_sync("rhino", body)->status, 200);
+    }
   }
   nlohmann::json get_json(const std::string& path) const {
     auto r = client().Get(path.c_str());
@@ -158,29 +170,25 @@ TEST_F(ServerTest, SilentRobotWithoutTimeIsClamped) {
 
 // The server's answer equals `pss predict` on the log of the same syncs, at several forward
 // times (the session's rollout continues between them).
+// runs `command`, its stdout in `output`; the exit status
+int run_command(const std::string& command, std::string& output) {
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return -1;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
+  return pclose(pipe);
+}
+
 TEST_F(ServerTest, StateEqualsPssPredictOnTheSameLog) {
   start();
   const auto log = test::output_dir() / "server_predict_syncs.jsonl";
-  {
-    std::ofstream out(log);
-    const double stamps[] = {100.0, 101.5, 103.25, 104.0};
-    for (int i = 0; i < 4; ++i) {
-      const std::string body = sync_body(stamps[i], 2.5 + 0.6 * i, 0.05 * i, 0.45,
-                                         R"(, "robot": "rhino", "seq": )" + std::to_string(i));
-      out << body << "\n";
-      ASSERT_EQ(post_sync("rhino", body)->status, 200);
-    }
-  }
+  post_rhino_log(log);
   for (const std::string predictor : {"pss", "extrapolation"}) {
     const std::string command = std::string(PSS_BINARY) + " predict --world " +
                                 test::office_manifest().string() + " --syncs " + log.string() +
                                 " --times 104:110:1.5 --predictor " + predictor;
-    FILE* pipe = popen(command.c_str(), "r");
-    ASSERT_NE(pipe, nullptr);
     std::string output;
-    char buf[4096];
-    while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
-    ASSERT_EQ(pclose(pipe), 0) << command;
+    ASSERT_EQ(run_command(command, output), 0) << command;
     std::istringstream lines(output);
     std::string line;
     int n = 0;
@@ -200,6 +208,51 @@ TEST_F(ServerTest, StateEqualsPssPredictOnTheSameLog) {
     }
     EXPECT_EQ(n, 5);
   }
+}
+
+// state?spread=1 adds PSS's spread, the same as `pss predict --spread` on the same log, also
+// when the robot was asked without it first (the ensemble is made on the first request that
+// wants it); without the switch, and for extrapolation, there is none.
+TEST_F(ServerTest, StateWithSpreadEqualsPssPredictSpread) {
+  start();
+  const auto log = test::output_dir() / "server_spread_syncs.jsonl";
+  post_rhino_log(log);
+  const auto plain = get_json("/api/v1/robots/rhino/state?t=105");
+  EXPECT_FALSE(plain.contains("spread"));
+  const std::string command = std::string(PSS_BINARY) + " predict --world " +
+                              test::office_manifest().string() + " --syncs " + log.string() +
+                              " --times 104:110:1.5 --spread";
+  std::string output;
+  ASSERT_EQ(run_command(command, output), 0) << command;
+  std::istringstream lines(output);
+  int n = 0;
+  for (std::string line; std::getline(lines, line); ++n) {
+    const auto expected = nlohmann::json::parse(line);
+    std::ostringstream t;
+    t.precision(17);
+    t << expected["t"].get<double>();
+    const auto got = get_json("/api/v1/robots/rhino/state?spread=1&t=" + t.str());
+    ASSERT_TRUE(got.contains("spread")) << got.dump();
+    // the same code on the same messages: equal to the last bit (JSON doubles round-trip)
+    for (const char* field : {"x", "y", "theta", "spread"})
+      EXPECT_EQ(got[field].get<double>(), expected[field].get<double>())
+          << field << " at t=" << t.str();
+  }
+  EXPECT_EQ(n, 5);
+  // the spread grows with the time since the sync, from the floor up
+  const double near = get_json("/api/v1/robots/rhino/state?spread=true&t=104.5")["spread"];
+  const double far = get_json("/api/v1/robots/rhino/state?spread=true&t=112")["spread"];
+  EXPECT_GT(far, near);
+  // asked again without it: the prediction is the same, with no spread
+  const auto again = get_json("/api/v1/robots/rhino/state?t=105&spread=0");
+  EXPECT_FALSE(again.contains("spread"));
+  EXPECT_EQ(again["x"].get<double>(), plain["x"].get<double>());
+  EXPECT_FALSE(get_json("/api/v1/robots/rhino/state?predictor=extrapolation&spread=1&t=105")
+                   .contains("spread"));
+  auto bad = client().Get("/api/v1/robots/rhino/state?spread=yes");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_NE(bad->body.find("spread"), std::string::npos) << bad->body;
 }
 
 // A long stream of syncs with goals, speeds and turn rates that change: a new goal every 40

@@ -169,7 +169,7 @@ class PssPredictor : public RolloutPredictor {
   SensorReadings readings_;
   DynamicWindow window_;
   SpeedProfile profile_;
-  std::vector<std::unique_ptr<PssPredictor>> ensemble_;  // empty unless the spread is asked for
+  std::vector<std::unique_ptr<PssPredictor>> ensemble_;  // empty until the spread is asked for
   bool spread_ = false;
   // the rollout's state besides the robot's
   Rng rng_{0};

@@ -28,6 +28,8 @@ class Query {
   std::optional<double> number(const char* name) const;
   // an integer in 1..max, `fallback` when absent
   std::size_t integer(const char* name, std::size_t fallback, std::size_t max) const;
+  // a yes/no switch: 1/true or 0/false, `fallback` when absent
+  bool flag(const char* name, bool fallback = false) const;
   // "pss" (the default), "extrapolation", or with allow_both also "both"
   std::string predictor(bool allow_both) const;
 

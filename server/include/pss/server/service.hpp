@@ -110,8 +110,10 @@ class Service {
   // invalid id or a t that is not finite or lies more than max_horizon from the newest sync, 404
   // for an unknown robot. Without t the time is clamped into that window (Prediction::clamped).
   // `quantum` > 0 rounds t - stamp to a multiple of it (frames of nearby times are shared).
+  // `want_spread`: PSS's state has its spread (its ensemble is made on the first such request
+  // and kept with the predictor; requests without it do not roll the ensemble out).
   Prediction predict(std::string_view robot, std::optional<double> t, bool want_pss,
-                     bool want_extrapolation, double quantum = 0.0);
+                     bool want_extrapolation, double quantum = 0.0, bool want_spread = false);
 
   // {"robots": [{"id", "sync", "accepted", "dropped_older", "dropped_duplicate", "since_sync"}]}
   // (the counters count since the service started)
