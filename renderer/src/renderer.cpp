@@ -1,6 +1,7 @@
 #include "pss/renderer/renderer.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -131,6 +132,32 @@ Eigen::Matrix4f pose_matrix(const Pose2& p) {
   return m;
 }
 
+// The six planes of a camera's view volume (from its view-projection matrix, Gribb and Hartmann),
+// to skip world chunks that cannot reach the image: a box wholly outside one plane draws no
+// fragment, so skipping it leaves every pixel as it was.
+class Frustum {
+ public:
+  explicit Frustum(const Eigen::Matrix4f& view_proj) {
+    for (int i = 0; i < 3; ++i) {
+      planes_[2 * i] = view_proj.row(3) + view_proj.row(i);
+      planes_[2 * i + 1] = view_proj.row(3) - view_proj.row(i);
+    }
+  }
+  bool may_see(const WorldChunk& c) const {
+    for (const Eigen::RowVector4f& p : planes_) {
+      // the corner of the box farthest along the plane's normal
+      const float x = p.x() >= 0.0f ? c.hi[0] : c.lo[0];
+      const float y = p.y() >= 0.0f ? c.hi[1] : c.lo[1];
+      const float z = p.z() >= 0.0f ? c.hi[2] : c.lo[2];
+      if (p.x() * x + p.y() * y + p.z() * z + p.w() < 0.0f) return false;
+    }
+    return true;
+  }
+
+ private:
+  std::array<Eigen::RowVector4f, 6> planes_;
+};
+
 }  // namespace
 
 // Everything the renderer keeps on the GPU of its context.
@@ -140,7 +167,8 @@ struct Renderer::Gpu {
   struct WorldGpu {
     Mesh world;
     GLint opaque_count = 0;
-    std::vector<WorldChunk> chunks;  // of the opaque part, the last one drawn last
+    std::vector<WorldChunk> chunks;  // of the opaque part, those from large_first drawn last
+    std::size_t large_first = 0;
     bool world_closed = false;       // back faces may be culled
     Mesh robot;
     bool robot_closed = false;
@@ -192,6 +220,7 @@ struct Renderer::Gpu {
     g.opaque_count = static_cast<GLint>(geometry.opaque_count);
     g.world_closed = geometry.closed;
     g.chunks = geometry.chunks;
+    g.large_first = geometry.large_first;
     const RobotGeometry robot = build_robot_geometry(world.robot());
     g.robot = upload(gl, robot.vertices);
     g.robot_closed = robot.closed;
@@ -333,16 +362,19 @@ void Renderer::draw(const World& world, const Scene& scene, const Camera& camera
     }
   };
 
-  // opaque world, nearest chunks first, the large triangles last
+  // opaque world: the chunks in view, nearest first, the large triangles last (in their order)
   use_lit(identity, no_tint, 1.0f);
   cull(w.world_closed);
+  const Frustum view(view_proj);
   g.chunk_order.clear();
-  for (std::size_t i = 0; i + 1 < w.chunks.size(); ++i) {
+  for (std::size_t i = 0; i < w.large_first; ++i) {
+    if (!view.may_see(w.chunks[i])) continue;
     const Eigen::Vector3f c(w.chunks[i].centre.data());
     g.chunk_order.emplace_back((c - camera.eye).squaredNorm(), i);
   }
   std::sort(g.chunk_order.begin(), g.chunk_order.end());
-  if (!w.chunks.empty()) g.chunk_order.emplace_back(0.0f, w.chunks.size() - 1);
+  for (std::size_t i = w.large_first; i < w.chunks.size(); ++i)
+    if (view.may_see(w.chunks[i])) g.chunk_order.emplace_back(0.0f, i);
   for (const auto& [d, i] : g.chunk_order) {
     g.draw_mesh(w.world, static_cast<GLint>(w.chunks[i].first),
                 static_cast<GLsizei>(w.chunks[i].count));

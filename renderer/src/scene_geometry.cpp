@@ -79,6 +79,9 @@ void marker(const Eigen::Vector2d& at, float radius, float height,
 
 constexpr float kGroundMargin = 2.0f;  // metres of ground plane beyond the world's footprint
 constexpr float kChunkSize = 4.0f;     // metres: the smallest grid cell of world chunks
+// the grid (per axis) of the chunks of large triangles: coarse, as each such triangle reaches
+// beyond its cell
+constexpr std::size_t kLargeCells = 4;
 
 }  // namespace
 
@@ -152,7 +155,9 @@ WorldGeometry build_world_geometry(const World& world) {
   const int nx = std::max(1, static_cast<int>(std::ceil(b.sizes().x() / cell)));
   const int ny = std::max(1, static_cast<int>(std::ceil(b.sizes().y() / cell)));
   std::vector<std::vector<std::uint32_t>> cells(static_cast<std::size_t>(nx) * ny);
-  std::vector<std::uint32_t> large, translucent;
+  // the large ones by a grid of kLargeCells x kLargeCells cells (of their centres)
+  std::vector<std::vector<std::uint32_t>> large(kLargeCells * kLargeCells);
+  std::vector<std::uint32_t> translucent;
   for (std::uint32_t t = 0; t < mesh.triangle_count(); ++t) {
     if (material(t).opacity < 0.999f) {
       translucent.push_back(t);
@@ -160,11 +165,17 @@ WorldGeometry build_world_geometry(const World& world) {
     }
     Eigen::AlignedBox3f tb;
     for (std::uint32_t v : mesh.triangles[t]) tb.extend(mesh.vertices[v]);
+    const Eigen::Vector3f c = tb.center() - b.min();
     if (tb.sizes().x() > cell || tb.sizes().y() > cell) {
-      large.push_back(t);
+      const auto at = [&](float u, float size) {
+        return std::clamp(static_cast<int>(u / std::max(size, 1e-6f) * kLargeCells), 0,
+                          static_cast<int>(kLargeCells) - 1);
+      };
+      large[static_cast<std::size_t>(at(c.y(), b.sizes().y())) * kLargeCells +
+            static_cast<std::size_t>(at(c.x(), b.sizes().x()))]
+          .push_back(t);
       continue;
     }
-    const Eigen::Vector3f c = tb.center() - b.min();
     const int ix = std::clamp(static_cast<int>(c.x() / cell), 0, nx - 1);
     const int iy = std::clamp(static_cast<int>(c.y() / cell), 0, ny - 1);
     cells[static_cast<std::size_t>(iy) * nx + ix].push_back(t);
@@ -182,13 +193,21 @@ WorldGeometry build_world_geometry(const World& world) {
     for (std::size_t i = chunk.first; i < g.vertices.size(); ++i) {
       cb.extend(Eigen::Vector3f(g.vertices[i].position.data()));
     }
-    if (!cb.isEmpty()) chunk.centre = {cb.center().x(), cb.center().y(), cb.center().z()};
+    if (!cb.isEmpty()) {
+      chunk.centre = {cb.center().x(), cb.center().y(), cb.center().z()};
+      chunk.lo = {cb.min().x(), cb.min().y(), cb.min().z()};
+      chunk.hi = {cb.max().x(), cb.max().y(), cb.max().z()};
+    }
     g.chunks.push_back(chunk);
   };
   for (const auto& c : cells) {
     if (!c.empty()) add_chunk(c);
   }
-  add_chunk(large);
+  g.large_first = g.chunks.size();
+  for (const auto& c : large) {
+    if (!c.empty()) add_chunk(c);
+  }
+  if (g.chunks.size() == g.large_first) add_chunk({});  // the ground plane's, when it has one
 
   // a ground plane just below the lowest point, for worlds without a floor, in the last chunk
   g.ground_plane = needs_ground_plane(world);
@@ -202,7 +221,11 @@ WorldGeometry build_world_geometry(const World& world) {
          {std::pair{x0, y0}, {x1, y0}, {x1, y1}, {x0, y0}, {x1, y1}, {x0, y1}}) {
       g.vertices.push_back({{x, y, z}, up, c});
     }
-    g.chunks.back().count += 6;
+    WorldChunk& last = g.chunks.back();
+    last.count += 6;
+    last.lo = {std::min(last.lo[0], x0), std::min(last.lo[1], y0), std::min(last.lo[2], z)};
+    last.hi = {std::max(last.hi[0], x1), std::max(last.hi[1], y1), std::max(last.hi[2], z)};
+    if (last.count == 6) last.lo = {x0, y0, z}, last.hi = {x1, y1, z};
   }
   g.opaque_count = g.vertices.size();
   for (std::uint32_t t : translucent) append_flat(mesh, t, color_of, g.vertices);

@@ -41,22 +41,29 @@ TEST(SceneGeometry, WorldTrianglesWithFlatNormalsAndColours) {
   }
   // plaster (0.9, 0.88, 0.83 in the manifest; plaster_material() here) is opaque
   EXPECT_EQ(g.vertices.front().color[3], 255);
-  // the chunks cover the opaque vertices, one after the other
+  // the chunks cover the opaque vertices, one after the other, each inside its box (which the
+  // renderer tests against the view: a vertex outside it would be wrongly skipped)
   std::size_t next = 0;
   for (const auto& c : g.chunks) {
     EXPECT_EQ(c.first, next);
     next += c.count;
+    for (std::size_t i = c.first; i < c.first + c.count; ++i)
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_GE(g.vertices[i].position[k], c.lo[k]) << i;
+        EXPECT_LE(g.vertices[i].position[k], c.hi[k]) << i;
+      }
   }
   EXPECT_EQ(next, g.opaque_count);
+  EXPECT_LE(g.large_first, g.chunks.size());
 }
 
 TEST(SceneGeometry, GlassComesAfterEverythingOpaque) {
   const auto office = World::load(test::office_manifest());
   const WorldGeometry g = build_world_geometry(*office);
   ASSERT_LT(g.opaque_count, g.vertices.size()) << "the office has glass";
-  // cells of 4 m over the office's footprint (45 here), far fewer than a grid of 64 and the chunk
-  // of large triangles
-  EXPECT_LE(g.chunks.size(), 65u);
+  // cells of 4 m over the office's footprint (45 here), far fewer than a grid of 64, and the
+  // chunks of large triangles (a 4 x 4 grid at most)
+  EXPECT_LE(g.chunks.size(), 64u + 16u);
   EXPECT_GT(g.chunks.size(), 10u);
   for (std::size_t i = 0; i < g.vertices.size(); ++i) {
     if (i < g.opaque_count) {
@@ -92,8 +99,13 @@ TEST(SceneGeometry, GroundPlaneUnderWallsOnly) {
   const WorldGeometry g = build_world_geometry(*w);
   EXPECT_TRUE(g.ground_plane);
   EXPECT_EQ(g.vertices.size(), w->mesh().triangle_count() * 3 + 6);
-  // the ground plane closes the last chunk
+  // the ground plane closes the last chunk, inside its box
   EXPECT_EQ(g.chunks.back().first + g.chunks.back().count, g.opaque_count);
+  for (std::size_t i = g.opaque_count - 6; i < g.opaque_count; ++i)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(g.vertices[i].position[k], g.chunks.back().lo[k]) << i;
+      EXPECT_LE(g.vertices[i].position[k], g.chunks.back().hi[k]) << i;
+    }
 }
 
 TEST(SceneGeometry, RobotMeshKeepsItsMaterialColours) {

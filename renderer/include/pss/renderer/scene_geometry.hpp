@@ -30,19 +30,23 @@ struct FlatVertex {
 };
 
 // A run of opaque world vertices that lie close together, so that they can be drawn nearest
-// first (the rasteriser then rejects hidden fragments before shading them).
+// first (the rasteriser then rejects hidden fragments before shading them) and skipped when
+// their box lies outside the camera's view.
 struct WorldChunk {
   std::size_t first = 0;  // first vertex
   std::size_t count = 0;  // vertices
   std::array<float, 3> centre{};
+  std::array<float, 3> lo{}, hi{};  // the box of its vertices
 };
 
 struct WorldGeometry {
   std::vector<LitVertex> vertices;  // opaque triangles first, then translucent ones (glass)
   std::size_t opaque_count = 0;     // vertices of opaque triangles
-  // the opaque vertices as chunks of a planar grid; the last chunk holds the triangles larger
-  // than a grid cell (floors, long walls) and the ground plane, and is best drawn last
+  // the opaque vertices as chunks of a planar grid, then from `large_first` on the triangles
+  // larger than a grid cell (floors, long walls) in chunks of a coarser grid, the ground plane in
+  // the last: those are best drawn last, in their order
   std::vector<WorldChunk> chunks;
+  std::size_t large_first = 0;
   bool ground_plane = false;  // a plane was added under a world without a floor
   bool closed = false;        // see is_closed_outward: back faces may be culled
 };
