@@ -9,6 +9,7 @@
 //
 //   pss_load --port 8080 --pid PID [--clients 16] [--duration 60] [--robots 100] [--rate 10]
 //            [--watched 4] [--width 640 --height 480] [--area X0,Y0,X1,Y1] [--seed 1]
+//            (poses and goals drawn in --area; default: the world's area, 1 m inside)
 //            [--state-sweep 1]   (also ask every robot's PSS state in turn, so each plans)
 //            [--report S]
 #include <httplib.h>
@@ -50,7 +51,7 @@ struct Options {
   int port = 8080, pid = 0, clients = 16, robots = 100, watched = 4, width = 640, height = 480;
   bool state_sweep = false;  // one more thread asking every robot's PSS state in turn
   double duration = 60.0, rate = 10.0, report = 0.0;
-  double area[4] = {0, 0, 10, 10};
+  double area[4] = {0, 0, 0, 0};  // none given: the world's area from /healthz, 1 m in
   std::uint64_t seed = 1;
 };
 
@@ -109,7 +110,18 @@ std::string sync_body(const Robot& r, double stamp, std::uint64_t seq) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = parse(argc, argv);
+  Options o = parse(argc, argv);
+  if (o.area[2] <= o.area[0] || o.area[3] <= o.area[1]) {
+    // the world's rectangle, a metre inside its edges, where poses and goals are accepted
+    httplib::Client c("127.0.0.1", o.port);
+    auto res = c.Get("/healthz");
+    if (!res || res->status != 200) {
+      std::cerr << "pss_load: no /healthz on port " << o.port << "\n";
+      return 1;
+    }
+    const auto area = nlohmann::json::parse(res->body)["area"];
+    for (int k = 0; k < 4; ++k) o.area[k] = area[k].get<double>() + (k < 2 ? 1.0 : -1.0);
+  }
   pss::Rng rng(o.seed);
   std::vector<Robot> robots(static_cast<std::size_t>(o.robots));
   for (int i = 0; i < o.robots; ++i) {
