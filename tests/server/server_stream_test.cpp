@@ -171,9 +171,11 @@ TEST_F(StreamServerTest, StreamSendsPacedJpegPartsOfTheMovingRobot) {
   ASSERT_EQ(parts.size(), 8u);
   ASSERT_EQ(headers.count("Content-Type"), 1u);
   EXPECT_EQ(headers.find("Content-Type")->second, "multipart/x-mixed-replace; boundary=pssframe");
-  // 8 parts at 10 fps: the first at once, then one per 100 ms tick; slack for a loaded machine
+  // 8 parts at 10 fps: the first at once, then one per 100 ms tick (0.7 s). A stall (a stream
+  // waiting on a render or a client) would last the 10 s write or the 30 s frame timeout; 5 s
+  // leaves room for a sanitizer build on a loaded machine and still tells one
   EXPECT_GT(elapsed, 0.6);
-  EXPECT_LT(elapsed, 3.0);
+  EXPECT_LT(elapsed, 5.0);
   double last_t = 0.0;
   for (const auto& p : parts) {
     EXPECT_EQ(p.headers.at("content-type"), "image/jpeg");
@@ -206,10 +208,13 @@ TEST_F(StreamServerTest, StreamsOfOneRobotShareOneRenderPerTick) {
   for (auto& v : viewers) v.join();
   EXPECT_EQ(parts.load(), kViewers * 10);
   const StreamCounters c = http_->streams().counters();
-  EXPECT_EQ(c.delivered, static_cast<std::uint64_t>(kViewers * 10));
+  // every part read was handed over; a viewer may be handed a frame or two more after its client
+  // has read its ten and before the server sees that client gone (it writes into the socket's
+  // buffer meanwhile), the later the more loaded the machine
+  EXPECT_GE(c.delivered, static_cast<std::uint64_t>(kViewers * 10));
   // one render per tick for all six, not one per viewer: about 10, and far below 60 even when
   // viewers that open a little apart render their first frames alone
-  EXPECT_LE(c.rendered, c.delivered / 3) << c.rendered << " renders";
+  EXPECT_LE(c.rendered, static_cast<std::uint64_t>(kViewers * 10 / 3)) << c.rendered << " renders";
 }
 
 TEST_F(StreamServerTest, BeyondMaxStreamsA503AndTheSlotComesBack) {
