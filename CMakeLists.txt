@@ -45,6 +45,12 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+# the bridges (bridge/): MQTT for VDA 5050 fleets
+pkg_check_modules(MOSQUITTO IMPORTED_TARGET libmosquitto)
+if(NOT MOSQUITTO_FOUND)
+  message(FATAL_ERROR "libmosquitto not found (pss bridge vda5050 needs it): run scripts/setup.sh "
+                      "or apt-get install libmosquitto-dev")
+endif()
 
 # where the bundled models live, for defaults and tests
 set(PSS_MODELS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/models")
@@ -52,6 +58,7 @@ set(PSS_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared")
 
 add_subdirectory(predictor)
 add_subdirectory(renderer)
+add_subdirectory(bridge)
 add_subdirectory(server)
 
 if(BUILD_TESTING)

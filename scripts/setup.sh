@@ -14,6 +14,10 @@ packages=(
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgles-dev libgl-dev libgbm-dev glslang-tools
   # service
   libcpp-httplib-dev nlohmann-json3-dev
+  # the bridges: VDA 5050 over MQTT (the broker and its clients for the tests), ROS 1 (roscore
+  # for the tests) and rosbags
+  libmosquitto-dev mosquitto mosquitto-clients
+  libroscpp-dev libgeometry-msgs-dev libnav-msgs-dev libsensor-msgs-dev librosbag-storage-dev ros-core
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
   # fuzzing (scripts/fuzz.sh): clang, its libFuzzer and sanitizer runtimes, llvm-symbolizer

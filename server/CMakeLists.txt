@@ -38,6 +38,7 @@ target_link_libraries(pss_server PUBLIC pss::service pss::renderer PkgConfig::HT
 # the command-line front end; the HTTP service (pss_server) joins it here
 add_library(pss_cli STATIC
   src/cli/args.cpp
+  src/cli/cmd_bridge.cpp
   src/cli/evaluation_output.cpp
   src/cli/cmd_evaluate.cpp
   src/cli/cmd_experiment.cpp
@@ -54,7 +55,8 @@ add_library(pss_cli STATIC
 )
 target_include_directories(pss_cli PUBLIC src)
 target_compile_definitions(pss_cli PRIVATE PSS_SAMPLES_DIR="${CMAKE_SOURCE_DIR}/samples")
-target_link_libraries(pss_cli PUBLIC pss::predictor pss::renderer pss_server pss_options)
+target_link_libraries(pss_cli PUBLIC pss::predictor pss::renderer pss_server pss::bridge
+                                     pss::bridge_mqtt pss_options)
 
 add_executable(pss src/main.cpp)
 target_link_libraries(pss PRIVATE pss_cli)

@@ -22,6 +22,7 @@ int run_experiment(int argc, char** argv);
 int run_serve(int argc, char** argv);
 int run_import(int argc, char** argv);
 int run_evaluate(int argc, char** argv);
+int run_bridge(int argc, char** argv);
 
 // every subcommand, in the order `pss --help` lists them
 inline constexpr Command kCommands[] = {
@@ -40,6 +41,8 @@ inline constexpr Command kCommands[] = {
     {"evaluate", "score the predictors on runs of any robot: displacement by gap (results, plots)",
      run_evaluate},
     {"serve", "the HTTP service: sync intake, predicted states and frames for viewers", run_serve},
+    {"bridge", "live robots in: a VDA 5050 fleet over MQTT, or a ROS 1 robot, to a server",
+     run_bridge},
 };
 
 }  // namespace pss::cli

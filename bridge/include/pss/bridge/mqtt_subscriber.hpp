@@ -1,0 +1,45 @@
+// An MQTT subscription (libmosquitto) that stays: it connects to the broker, subscribes to its
+// topics (wildcards allowed) and hands each message to a callback on its network thread; when
+// the broker is not there or goes away it tries again with a backoff (1 s doubling to 30 s) and
+// subscribes again, saying so on the bridge's log.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pss/bridge/bridge_log.hpp"
+
+namespace pss::bridge {
+
+// mqtt://[USER[:PASSWORD]@]HOST[:PORT] (port 1883 when absent); throws pss::Error
+struct MqttUrl {
+  std::string host;
+  int port = 1883;
+  std::string user, password;
+};
+MqttUrl parse_mqtt_url(std::string_view url);
+
+class MqttSubscriber {
+ public:
+  using OnMessage = std::function<void(std::string_view topic, std::string_view payload)>;
+
+  // starts connecting at once (in the background); throws pss::Error when the client cannot be
+  // made at all
+  MqttSubscriber(MqttUrl broker, std::vector<std::string> topics, OnMessage on_message,
+                 BridgeLog& log);
+  ~MqttSubscriber();  // disconnects and stops the network thread
+  MqttSubscriber(const MqttSubscriber&) = delete;
+  MqttSubscriber& operator=(const MqttSubscriber&) = delete;
+
+  bool connected() const;
+  int connects() const;  // successful connections so far (1 + reconnections)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pss::bridge

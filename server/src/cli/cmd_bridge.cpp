@@ -1,0 +1,168 @@
+// pss bridge: live robots in without custom code (DESIGN.md, "Live robots in: bridges"). Each
+// bridge is a client of a PSS server's sync intake: `vda5050` subscribes to a fleet's VDA 5050
+// state messages on an MQTT broker, `ros` is a ROS 1 node on a robot's navigation topics. Both
+// keep going while the server or the broker is away, and print their counters as JSON lines.
+#include <csignal>
+#include <ctime>
+#include <iostream>
+#include <mutex>
+
+#include "cli/args.hpp"
+#include "cli/commands.hpp"
+#include "pss/bridge/mqtt_subscriber.hpp"
+#include "pss/bridge/vda5050_bridge.hpp"
+
+namespace pss::cli {
+
+namespace {
+
+using namespace pss::bridge;
+
+// the options of both bridges: where the server is and how to reach it
+void append_server_options(std::vector<OptionSpec>& specs) {
+  specs.push_back({"server", "URL", "the PSS server, http://HOST:PORT (required)"});
+  specs.push_back({"sync-token", "T", "the server's sync token (default $PSS_SYNC_TOKEN)"});
+  specs.push_back(
+      {"udp", "HOST:PORT", "send each sync as a UDP datagram there (pss serve --udp-port)"});
+  specs.push_back(
+      {"status-every", "S", "a status line (JSON) every S seconds, 0 none (default 10)"});
+  specs.push_back({"trace", "", "a JSON line on stdout for every sync the server answered"});
+}
+
+struct ServerOptions {
+  ServerUrl url;
+  SenderOptions sender;
+  double status_every = 10.0;
+  bool trace = false;
+};
+
+ServerOptions server_options(const Args& args) {
+  ServerOptions o;
+  o.url = parse_server_url(args.string("server"));
+  if (args.has("sync-token")) {
+    o.sender.token = args.string("sync-token");
+  } else if (const char* env = std::getenv("PSS_SYNC_TOKEN"); env != nullptr && *env != '\0') {
+    o.sender.token = env;
+  }
+  if (o.sender.token && o.sender.token->empty()) throw Error("--sync-token: must not be empty");
+  if (args.has("udp")) o.sender.udp = parse_udp_target(args.string("udp"));
+  o.status_every = args.number_or("status-every", o.status_every);
+  if (!(o.status_every >= 0.0 && o.status_every <= 86400.0))
+    throw Error("--status-every must lie in [0, 86400] s");
+  o.trace = args.flag("trace");
+  return o;
+}
+
+// stdout is shared by the status lines and the trace; one line at a time
+std::mutex stdout_mutex;
+
+void print_line(const nlohmann::ordered_json& j) {
+  const std::lock_guard lock(stdout_mutex);
+  std::cout << j.dump() << std::endl;
+}
+
+double wall_clock() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// the answered syncs as trace lines, when asked for
+std::function<void(const SyncOutcome&)> tracer(bool trace) {
+  if (!trace) return {};
+  return [](const SyncOutcome& o) {
+    nlohmann::ordered_json j = {
+        {"event", "sync"},        {"robot", o.robot},   {"stamp", o.stamp}, {"status", o.status},
+        {"accepted", o.accepted}, {"reason", o.reason}, {"t", wall_clock()}};
+    if (o.seq) j["seq"] = *o.seq;
+    print_line(j);
+  };
+}
+
+// blocks SIGINT and SIGTERM (for this thread and every thread started after) and returns them
+sigset_t block_stop_signals() {
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop, nullptr);
+  return stop;
+}
+
+// until SIGINT or SIGTERM: `status()` as a line every `every` seconds (never when 0)
+template <class Status>
+void run_until_stopped(const sigset_t& stop, double every, Status status) {
+  timespec period{};
+  const double wait = every > 0.0 ? every : 3600.0;
+  period.tv_sec = static_cast<time_t>(wait);
+  period.tv_nsec = static_cast<long>((wait - static_cast<double>(period.tv_sec)) * 1e9);
+  while (sigtimedwait(&stop, nullptr, &period) < 0)
+    if (every > 0.0) print_line(status());
+}
+
+int bridge_vda5050(int argc, char** argv) {
+  std::vector<OptionSpec> specs = {
+      {"mqtt", "URL", "the broker, mqtt://[USER[:PASSWORD]@]HOST[:PORT] (required)"},
+      {"topic", "T", "a subscription, wildcards allowed (repeatable; default uagv/v2/+/+/state)",
+       true},
+      {"workers", "N", "HTTP connections to the server at once (default 4)"},
+  };
+  append_server_options(specs);
+  const Args args(specs, argc, argv);
+  if (args.help()) {
+    std::cout << usage(
+        "bridge vda5050",
+        "--mqtt mqtt://HOST:PORT --server URL [--topic uagv/v2/+/+/state] [--sync-token T]",
+        "Subscribes to VDA 5050 state messages (a whole fleet with one wildcard) and sends one\n"
+        "sync per message: robot <manufacturer>-<serialNumber> (characters outside\n"
+        "[A-Za-z0-9_-] become _), pose = agvPosition (none while positionInitialized is false),\n"
+        "velocity = velocity.vx and .omega (0 when absent), goal = nodePosition of the first\n"
+        "nodeStates entry that has one, stamp = timestamp (ISO 8601) in Unix seconds, seq =\n"
+        "headerId. Bad or partial messages are counted and skipped with their reason. Reconnects\n"
+        "to the broker; while the server is down each AGV's newest sync waits and is retried with\n"
+        "backoff. Prints a JSON status line every --status-every seconds and at exit.",
+        specs);
+    return 0;
+  }
+  const MqttUrl broker = parse_mqtt_url(args.string("mqtt"));
+  std::vector<std::string> topics = args.all("topic");
+  if (topics.empty()) topics = {"uagv/v2/+/+/state"};
+  ServerOptions server = server_options(args);
+  server.sender.workers = static_cast<int>(args.integer_or("workers", 4, 1, 64));
+
+  const sigset_t stop = block_stop_signals();
+  BridgeLog log("pss bridge vda5050: ");
+  SyncSender sender(server.url, server.sender, log, tracer(server.trace));
+  Vda5050Bridge bridge(sender, log);
+  MqttSubscriber subscriber(
+      broker, topics,
+      [&](std::string_view topic, std::string_view payload) { bridge.on_state(topic, payload); },
+      log);
+  auto status = [&] {
+    nlohmann::ordered_json j = {{"event", "status"}, {"broker_connected", subscriber.connected()}};
+    j.update(bridge.status());
+    return j;
+  };
+  run_until_stopped(stop, server.status_every, status);
+  nlohmann::ordered_json last = status();
+  last["event"] = "stopped";
+  print_line(last);
+  return 0;
+}
+
+}  // namespace
+
+int run_bridge(int argc, char** argv) {
+  const std::string kinds = "vda5050";
+  if (argc < 1 || std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h") {
+    std::cout << "usage: pss bridge KIND [options]   (KIND: " << kinds
+              << "; pss bridge KIND --help)\n\nFeeds a PSS server with live robots: a VDA 5050 "
+                 "fleet over MQTT, or a ROS 1 robot.\n";
+    return argc < 1 ? 2 : 0;
+  }
+  const std::string kind = argv[0];
+  if (kind == "vda5050") return bridge_vda5050(argc - 1, argv + 1);
+  throw Error("unknown bridge '" + kind + "' (" + kinds + ")");
+}
+
+}  // namespace pss::cli
