@@ -48,3 +48,9 @@ add_executable(pss_stream_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/stream_load.c
 target_include_directories(pss_stream_load PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(pss_stream_load PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
                                               Threads::Threads pss_options)
+
+# the VDA 5050 bridge's benchmark command: a fleet's state messages through a broker and a running
+# `pss bridge vda5050 --trace`, publish -> sync-accepted latencies
+add_executable(pss_vda5050_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/vda5050_load.cpp)
+target_link_libraries(pss_vda5050_load PRIVATE PkgConfig::MOSQUITTO nlohmann_json::nlohmann_json
+                                               pss_options)
