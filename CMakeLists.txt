@@ -51,6 +51,31 @@ if(NOT MOSQUITTO_FOUND)
   message(FATAL_ERROR "libmosquitto not found (pss bridge vda5050 needs it): run scripts/setup.sh "
                       "or apt-get install libmosquitto-dev")
 endif()
+# ROS 1 for `pss bridge ros` and `pss import rosbag`: Debian's roscpp, message packages and rosbag
+# storage (whose pkg-config file names a pluginlib.pc that Debian does not ship, so its headers
+# are found here one by one: Debian puts each under include/NAME/NAME/)
+pkg_check_modules(ROSCPP IMPORTED_TARGET roscpp)
+find_path(PSS_ROS_MSGS_INCLUDE NAMES nav_msgs/Odometry.h geometry_msgs/PoseWithCovarianceStamped.h)
+find_path(PSS_SENSOR_MSGS_INCLUDE sensor_msgs/LaserScan.h)
+find_path(PSS_ROSBAG_INCLUDE rosbag/bag.h)
+find_library(PSS_ROSBAG_STORAGE_LIB rosbag_storage)
+set(pss_rosbag_includes "")
+foreach(dep pluginlib class_loader rcpputils rcutils ament_index_cpp)
+  find_path(PSS_${dep}_INCLUDE ${dep} PATHS /usr/include/${dep} NO_DEFAULT_PATH)
+  list(APPEND pss_rosbag_includes ${PSS_${dep}_INCLUDE})
+endforeach()
+if(NOT ROSCPP_FOUND OR NOT PSS_ROS_MSGS_INCLUDE OR NOT PSS_SENSOR_MSGS_INCLUDE
+   OR NOT PSS_ROSBAG_INCLUDE OR NOT PSS_ROSBAG_STORAGE_LIB OR NOT PSS_pluginlib_INCLUDE
+   OR NOT PSS_class_loader_INCLUDE OR NOT PSS_rcpputils_INCLUDE OR NOT PSS_rcutils_INCLUDE
+   OR NOT PSS_ament_index_cpp_INCLUDE)
+  message(FATAL_ERROR "ROS 1 not found (pss bridge ros and pss import rosbag need it): run "
+                      "scripts/setup.sh or apt-get install libroscpp-dev libgeometry-msgs-dev "
+                      "libnav-msgs-dev libsensor-msgs-dev librosbag-storage-dev")
+endif()
+add_library(pss_ros1 INTERFACE)
+target_include_directories(pss_ros1 SYSTEM INTERFACE ${PSS_ROS_MSGS_INCLUDE} ${PSS_SENSOR_MSGS_INCLUDE}
+                                                     ${PSS_ROSBAG_INCLUDE} ${pss_rosbag_includes})
+target_link_libraries(pss_ros1 INTERFACE PkgConfig::ROSCPP ${PSS_ROSBAG_STORAGE_LIB})
 
 # where the bundled models live, for defaults and tests
 set(PSS_MODELS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/models")

@@ -56,7 +56,7 @@ add_library(pss_cli STATIC
 target_include_directories(pss_cli PUBLIC src)
 target_compile_definitions(pss_cli PRIVATE PSS_SAMPLES_DIR="${CMAKE_SOURCE_DIR}/samples")
 target_link_libraries(pss_cli PUBLIC pss::predictor pss::renderer pss_server pss::bridge
-                                     pss::bridge_mqtt pss_options)
+                                     pss::bridge_mqtt pss::bridge_ros pss_options)
 
 add_executable(pss src/main.cpp)
 target_link_libraries(pss PRIVATE pss_cli)

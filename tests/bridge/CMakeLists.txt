@@ -2,6 +2,7 @@
 # or ROS master, `pss serve` and the bridge as processes
 pss_add_test(bridge_tests
   SOURCES
+    ros_sync_test.cpp
     sync_sender_test.cpp
     vda5050_state_test.cpp
   LIBS pss::bridge nlohmann_json::nlohmann_json
@@ -14,3 +15,12 @@ pss_add_test(bridge_cli_tests
 )
 target_compile_definitions(bridge_cli_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
 add_dependencies(bridge_cli_tests pss)
+
+# C++17 (ROS 1's message headers); publishes as a ROS node of its own
+pss_add_test(ros_bridge_tests
+  SOURCES ros_bridge_test.cpp
+  LIBS pss_ros1 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads
+)
+set_target_properties(ros_bridge_tests PROPERTIES CXX_STANDARD 17)
+target_compile_definitions(ros_bridge_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
+add_dependencies(ros_bridge_tests pss)

@@ -2,14 +2,17 @@
 // bridge is a client of a PSS server's sync intake: `vda5050` subscribes to a fleet's VDA 5050
 // state messages on an MQTT broker, `ros` is a ROS 1 node on a robot's navigation topics. Both
 // keep going while the server or the broker is away, and print their counters as JSON lines.
+#include <cctype>
 #include <csignal>
 #include <ctime>
 #include <iostream>
 #include <mutex>
+#include <sstream>
 
 #include "cli/args.hpp"
 #include "cli/commands.hpp"
 #include "pss/bridge/mqtt_subscriber.hpp"
+#include "pss/bridge/ros_node.hpp"
 #include "pss/bridge/vda5050_bridge.hpp"
 
 namespace pss::cli {
@@ -59,6 +62,12 @@ std::mutex stdout_mutex;
 void print_line(const nlohmann::ordered_json& j) {
   const std::lock_guard lock(stdout_mutex);
   std::cout << j.dump() << std::endl;
+}
+
+std::string format_seconds(double s) {
+  std::ostringstream out;
+  out << s;
+  return out.str();
 }
 
 double wall_clock() {
@@ -150,10 +159,124 @@ int bridge_vda5050(int argc, char** argv) {
   return 0;
 }
 
+// the robot id of a ROS node: its namespace with `/` between parts as `_`, else "ros"
+std::string ros_robot_id(const std::string& ns) {
+  std::string id;
+  for (char c : ns) {
+    if (c == '/' && (id.empty() || id.back() == '_')) continue;
+    id += std::isalnum(static_cast<unsigned char>(c)) || c == '-' ? c : '_';
+  }
+  while (!id.empty() && id.back() == '_') id.pop_back();
+  if (id.size() > 64) id.resize(64);
+  return id.empty() ? "ros" : id;
+}
+
+int bridge_ros(int argc, char** argv) {
+  // NAME:=VALUE arguments (remappings, __ns, __name) are ROS's
+  std::vector<std::string> ros_args;
+  std::vector<char*> ours;
+  for (int i = 0; i < argc; ++i) {
+    if (std::string(argv[i]).find(":=") != std::string::npos)
+      ros_args.push_back(argv[i]);
+    else
+      ours.push_back(argv[i]);
+  }
+  std::vector<OptionSpec> specs = {
+      {"robot", "ID", "the robot id (default: the node's namespace, else ros)"},
+      {"pose", "TOPIC",
+       "localisation, geometry_msgs/PoseWithCovarianceStamped (default /amcl_pose)"},
+      {"odom", "TOPIC", "odometry, nav_msgs/Odometry (default /odom)"},
+      {"goal", "TOPIC",
+       "navigation goal, geometry_msgs/PoseStamped (default /move_base/current_goal)"},
+      {"period", "S", "seconds between syncs (default 1); a new goal is sent at once"},
+  };
+  append_server_options(specs);
+  const Args args(specs, static_cast<int>(ours.size()), ours.data());
+  if (args.help()) {
+    std::cout << usage(
+        "bridge ros",
+        "--server URL [--robot ID] [--sync-token T] [--pose /amcl_pose] [--odom /odom] [--goal "
+        "/move_base/current_goal] [--period 1] [NAME:=VALUE ...]",
+        "A ROS 1 node (ROS_MASTER_URI as usual; remappings and __ns:= are passed to ROS) that\n"
+        "sends one sync every period and at once on a new goal: pose = the newest localisation\n"
+        "pose (map frame, yaw from the quaternion), velocity = the newest odometry twist (v =\n"
+        "linear.x, omega = angular.z), goal = the newest goal, stamp = the pose's ROS time; when\n"
+        "newer odometry has come, the pose is carried forward by the odometry's motion since\n"
+        "and stamped with the odometry's time (map -> odom -> base_link, as tf chains them).\n"
+        "Says which topic it has not heard from. While the server is down the newest sync\n"
+        "waits and is retried with backoff. Prints a JSON status line every --status-every s.",
+        specs);
+    return 0;
+  }
+  ServerOptions server = server_options(args);
+  server.sender.workers = 1;  // one robot: one connection keeps its syncs in order
+  RosNodeOptions node_options;
+  node_options.pose_topic = args.string_or("pose", node_options.pose_topic);
+  node_options.odom_topic = args.string_or("odom", node_options.odom_topic);
+  node_options.goal_topic = args.string_or("goal", node_options.goal_topic);
+  node_options.period = args.number_or("period", node_options.period);
+  if (!(node_options.period >= 0.01 && node_options.period <= 3600.0))
+    throw Error("--period must lie in [0.01, 3600] s");
+  for (const auto* t :
+       {&node_options.pose_topic, &node_options.odom_topic, &node_options.goal_topic})
+    if (t->empty()) throw Error("a topic name must not be empty");
+  node_options.ros_args = ros_args;
+  std::optional<std::string> robot;
+  if (args.has("robot")) {
+    robot = args.string("robot");
+    if (!valid_robot_id(*robot))
+      throw Error("--robot: '" + robot->substr(0, 80) + "' does not match [A-Za-z0-9_-]{1,64}");
+  }
+
+  const sigset_t stop = block_stop_signals();
+  BridgeLog log("pss bridge ros: ");
+  SyncSender sender(server.url, server.sender, log, tracer(server.trace));
+  std::string id;
+  std::uint64_t seq = 0;
+  RosNode node(
+      node_options,
+      [&](const RosSample& sample) {
+        SyncMessage m;
+        m.robot = id;
+        m.stamp = sample.stamp;
+        m.seq = ++seq;
+        m.pose = {sample.x, sample.y, sample.theta};
+        m.v = sample.v;
+        m.omega = sample.omega;
+        if (sample.goal) m.goal = Eigen::Vector2d(sample.goal->first, sample.goal->second);
+        sender.send(std::move(m));
+      },
+      log);
+  id = robot ? *robot : ros_robot_id(RosNode::ns());
+
+  // the master first: say once that we wait for it, and stop when told to
+  if (!RosNode::master_reachable()) {
+    log.line("waiting for the ROS master at " + RosNode::master_uri() + " (ROS_MASTER_URI)");
+    const timespec second{1, 0};
+    while (!RosNode::master_reachable())
+      if (sigtimedwait(&stop, nullptr, &second) >= 0) return 0;
+  }
+  node.start();
+  log.line("robot " + id + " from " + node_options.pose_topic + ", " + node_options.odom_topic +
+           ", " + node_options.goal_topic + " every " + format_seconds(node_options.period) +
+           " s to " + args.string("server"));
+  auto status = [&] {
+    nlohmann::ordered_json j = {{"event", "status"}, {"robot", id}};
+    j.update(node.status());
+    j["sender"] = to_json(sender.counters());
+    return j;
+  };
+  run_until_stopped(stop, server.status_every, status);
+  nlohmann::ordered_json last = status();
+  last["event"] = "stopped";
+  print_line(last);
+  return 0;
+}
+
 }  // namespace
 
 int run_bridge(int argc, char** argv) {
-  const std::string kinds = "vda5050";
+  const std::string kinds = "vda5050, ros";
   if (argc < 1 || std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h") {
     std::cout << "usage: pss bridge KIND [options]   (KIND: " << kinds
               << "; pss bridge KIND --help)\n\nFeeds a PSS server with live robots: a VDA 5050 "
@@ -162,6 +285,7 @@ int run_bridge(int argc, char** argv) {
   }
   const std::string kind = argv[0];
   if (kind == "vda5050") return bridge_vda5050(argc - 1, argv + 1);
+  if (kind == "ros") return bridge_ros(argc - 1, argv + 1);
   throw Error("unknown bridge '" + kind + "' (" + kinds + ")");
 }
 
