@@ -59,13 +59,15 @@ find_path(PSS_ROS_MSGS_INCLUDE NAMES nav_msgs/Odometry.h geometry_msgs/PoseWithC
 find_path(PSS_SENSOR_MSGS_INCLUDE sensor_msgs/LaserScan.h)
 find_path(PSS_ROSBAG_INCLUDE rosbag/bag.h)
 find_library(PSS_ROSBAG_STORAGE_LIB rosbag_storage)
+find_library(PSS_CONSOLE_BRIDGE_LIB console_bridge)
 set(pss_rosbag_includes "")
 foreach(dep pluginlib class_loader rcpputils rcutils ament_index_cpp)
   find_path(PSS_${dep}_INCLUDE ${dep} PATHS /usr/include/${dep} NO_DEFAULT_PATH)
   list(APPEND pss_rosbag_includes ${PSS_${dep}_INCLUDE})
 endforeach()
 if(NOT ROSCPP_FOUND OR NOT PSS_ROS_MSGS_INCLUDE OR NOT PSS_SENSOR_MSGS_INCLUDE
-   OR NOT PSS_ROSBAG_INCLUDE OR NOT PSS_ROSBAG_STORAGE_LIB OR NOT PSS_pluginlib_INCLUDE
+   OR NOT PSS_ROSBAG_INCLUDE OR NOT PSS_ROSBAG_STORAGE_LIB OR NOT PSS_CONSOLE_BRIDGE_LIB
+   OR NOT PSS_pluginlib_INCLUDE
    OR NOT PSS_class_loader_INCLUDE OR NOT PSS_rcpputils_INCLUDE OR NOT PSS_rcutils_INCLUDE
    OR NOT PSS_ament_index_cpp_INCLUDE)
   message(FATAL_ERROR "ROS 1 not found (pss bridge ros and pss import rosbag need it): run "
@@ -75,7 +77,8 @@ endif()
 add_library(pss_ros1 INTERFACE)
 target_include_directories(pss_ros1 SYSTEM INTERFACE ${PSS_ROS_MSGS_INCLUDE} ${PSS_SENSOR_MSGS_INCLUDE}
                                                      ${PSS_ROSBAG_INCLUDE} ${pss_rosbag_includes})
-target_link_libraries(pss_ros1 INTERFACE PkgConfig::ROSCPP ${PSS_ROSBAG_STORAGE_LIB})
+target_link_libraries(pss_ros1 INTERFACE PkgConfig::ROSCPP ${PSS_ROSBAG_STORAGE_LIB}
+                                         ${PSS_CONSOLE_BRIDGE_LIB})
 
 # where the bundled models live, for defaults and tests
 set(PSS_MODELS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/models")

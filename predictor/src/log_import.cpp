@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <optional>
 
 #include "pss/predictor/rng.hpp"
 
@@ -379,6 +380,12 @@ std::vector<std::vector<SyncMessage>> make_sync_streams(const DenseTrajectory& t
     throw Error("the corrected poses span " + std::to_string(span) +
                 " s, less than one packet period (" + std::to_string(params.period) + " s)");
   const GoalOracle goals(truth, params.goals);
+  auto given_goal_at = [&](double t) -> std::optional<Eigen::Vector2d> {
+    const auto after = std::upper_bound(params.given_goals.begin(), params.given_goals.end(), t,
+                                        [](double v, const TimedGoal& g) { return v < g.t; });
+    if (after == params.given_goals.begin()) return std::nullopt;
+    return (after - 1)->goal;
+  };
 
   // the robot's state at a stamp: velocities by central differences, as its odometry has them,
   // accelerations over the half second before
@@ -413,7 +420,10 @@ std::vector<std::vector<SyncMessage>> make_sync_streams(const DenseTrajectory& t
       m.omega = now.y();
       m.acceleration = {(now.x() - before.x()) / kAccelerationSpan,
                         (now.y() - before.y()) / kAccelerationSpan};
-      m.goal = goals.goal_at(t);
+      if (const auto given = given_goal_at(t))
+        m.goal = *given;
+      else
+        m.goal = goals.goal_at(t);
       runs[static_cast<std::size_t>(k)].push_back(std::move(m));
     }
   }

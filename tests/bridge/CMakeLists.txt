@@ -16,11 +16,14 @@ pss_add_test(bridge_cli_tests
 target_compile_definitions(bridge_cli_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
 add_dependencies(bridge_cli_tests pss)
 
-# C++17 (ROS 1's message headers); publishes as a ROS node of its own
-pss_add_test(ros_bridge_tests
-  SOURCES ros_bridge_test.cpp
-  LIBS pss_ros1 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads
+# ROS 1: the bridge (the test publishes as a ROS node of its own) and bags (written by the test);
+# C++17, like ROS 1's message headers
+pss_add_test(ros_tests
+  SOURCES
+    ros_bridge_test.cpp
+    rosbag_reader_test.cpp
+  LIBS pss::bridge_ros pss_ros1 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads
 )
-set_target_properties(ros_bridge_tests PROPERTIES CXX_STANDARD 17)
-target_compile_definitions(ros_bridge_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
-add_dependencies(ros_bridge_tests pss)
+set_target_properties(ros_tests PROPERTIES CXX_STANDARD 17)
+target_compile_definitions(ros_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
+add_dependencies(ros_tests pss)

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -185,6 +186,40 @@ inline nlohmann::json last_event(const std::string& text, const std::string& eve
     if (j.is_object() && j.value("event", "") == event) found = j;
   }
   return found;
+}
+
+// `pss ARGS` (shell words) run to the end: its exit code, stdout and stderr
+struct PssRun {
+  int code = -1;
+  std::string out, err;
+};
+inline PssRun run_pss(const std::string& args) {
+  static int counter = 0;
+  const auto err =
+      output_dir() / ("pss_stderr_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  const std::string command = std::string(PSS_BINARY) + " " + args + " 2>" + err.string();
+  PssRun r;
+  std::FILE* p = ::popen(command.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[65536];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) r.out.append(buf, n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  std::ifstream in(err);
+  std::stringstream s;
+  s << in.rdbuf();
+  r.err = s.str();
+  std::filesystem::remove(err);
+  return r;
+}
+
+// the JSON objects of a .jsonl file, blank lines skipped
+inline std::vector<nlohmann::json> read_jsonl(const std::filesystem::path& p) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(p);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
+  return out;
 }
 
 // the robot clock of a server started without an offset: now, in Unix seconds

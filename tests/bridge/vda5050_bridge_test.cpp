@@ -224,15 +224,9 @@ TEST(Vda5050BridgeCli, BadCommandLinesSayWhatIsWrong) {
         std::string("bridge vda5050 --mqtt mqtt://x --server http://y --topic 'a/#/b'"),
         std::string("bridge vda5050 --mqtt mqtt://x --server http://y --bogus"),
         std::string("bridge nosuch")}) {
-    const std::string command = std::string(PSS_BINARY) + " " + args + " 2>&1";
-    std::FILE* p = ::popen(command.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::string out;
-    char buf[4096];
-    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
-    const int status = ::pclose(p);
-    EXPECT_NE(WEXITSTATUS(status), 0) << args;
-    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << args << ": " << out;
+    const test::PssRun r = test::run_pss(args);
+    EXPECT_EQ(r.code, 1) << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
   }
 }
 

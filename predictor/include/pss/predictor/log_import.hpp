@@ -115,6 +115,12 @@ class GoalOracle {
   std::vector<std::pair<std::size_t, std::size_t>> stops_;  // sample ranges standing still
 };
 
+// A goal the robot was given at time t (a recorded navigation goal).
+struct TimedGoal {
+  double t = 0.0;
+  Eigen::Vector2d goal = Eigen::Vector2d::Zero();
+};
+
 struct SyncStreamParams {
   int runs = 6;
   double period = 6.0;  // s between packets sent
@@ -122,12 +128,16 @@ struct SyncStreamParams {
   std::uint64_t seed = 1;
   std::string robot = "robot";
   GoalParams goals;
+  // the goals the robot was given, in time order, when the log has them: a sync carries the
+  // newest one given at or before its stamp; before the first (or when none), the rule of `goals`
+  std::vector<TimedGoal> given_goals;
 };
 
 // Per run, the packets that arrived: one sent every `period` s from begin() + period * k / runs
 // (run k), each lost with probability `loss` (seeded per run), carrying the pose, velocities
 // and accelerations of the trajectory at its stamp, `seq` counting every packet sent, and the
-// goal of `goals`. Throws pss::Error when the trajectory is shorter than one period.
+// goal it was given or, where none is known, the goal of `goals`. Throws pss::Error when the
+// trajectory is shorter than one period.
 std::vector<std::vector<SyncMessage>> make_sync_streams(const DenseTrajectory& trajectory,
                                                         const std::vector<TruthSample>& truth,
                                                         const SyncStreamParams& params);
