@@ -7,6 +7,7 @@ pss_add_test(bridge_tests
     vda5050_state_test.cpp
   LIBS pss::bridge nlohmann_json::nlohmann_json
 )
+target_compile_definitions(bridge_tests PRIVATE PSS_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 
 pss_add_test(bridge_cli_tests
   SOURCES
@@ -25,5 +26,6 @@ pss_add_test(ros_tests
   LIBS pss::bridge_ros pss_ros1 PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads
 )
 set_target_properties(ros_tests PROPERTIES CXX_STANDARD 17)
-target_compile_definitions(ros_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
+target_compile_definitions(ros_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
+                                             PSS_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 add_dependencies(ros_tests pss)

@@ -1,6 +1,6 @@
 // ROS 1 bags: a bag written here (rosbag storage) of a robot driving in a 6 m x 4 m room —
 // localisation at 2 Hz, odometry at 20 Hz in a frame of its own with 2% scale drift, two
-// navigation goals and a laser at 5 Hz — read back as recorded, and imported by `pss import
+// navigation goals and a laser at 5 Hz, compressed — read back as recorded, and imported by `pss import
 // rosbag` into a truth through every pose, syncs with the goals given, a map with the room's
 // walls, which `pss evaluate` scores. C++17, like ROS 1's headers.
 #include "pss/bridge/rosbag_reader.hpp"
@@ -61,6 +61,7 @@ float to_wall(double x, double y, double a) {
 fs::path write_bag(const std::string& name) {
   const fs::path path = test::output_dir() / name;
   rosbag::Bag bag(path.string(), rosbag::bagmode::Write);
+  bag.setCompression(rosbag::compression::BZ2);  // as `rosbag record --bz2` writes them
   // odometry: its own frame (origin at the start, rotated by 0.3 rad) and 2% long
   const Pose o0 = truth_at(kStart);
   const double rot = 0.3, scale = 1.02;
@@ -203,6 +204,16 @@ TEST(RosbagImport, ABagBecomesTheFilesOfACarmenImportAndIsEvaluated) {
   EXPECT_EQ(results["runs"], 2);
   EXPECT_EQ(results["import"]["format"], "rosbag");
   EXPECT_TRUE(fs::exists(out / "runs" / "0" / "pss.jsonl"));
+}
+
+TEST(RosbagReader, TheSampleBagIsTheRoomOfTheseTests) {
+  // samples/ros/room.bag is a bag write_bag() wrote
+  const bridge::BagContents c =
+      bridge::read_rosbag(fs::path(PSS_SAMPLES_DIR) / "ros" / "room.bag", {});
+  EXPECT_EQ(c.poses.size(), 73u);
+  EXPECT_EQ(c.goals.size(), 2u);
+  EXPECT_EQ(c.scans.size(), 181u);
+  EXPECT_NEAR(c.poses.back().y, truth_at(kEnd).y, 1e-12);
 }
 
 TEST(RosbagImport, BadBagsAndOptionsSayWhatIsWrong) {

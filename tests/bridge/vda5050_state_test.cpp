@@ -2,7 +2,9 @@
 // can be unfit (each skipped with its reason, never a crash).
 #include "pss/bridge/vda5050_state.hpp"
 
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "gtest/gtest.h"
 
@@ -174,6 +176,19 @@ TEST(Vda5050State, Iso8601TimesInUnixSeconds) {
         "2024-05-01T12:00:60Z", "2024-05-01T12:00:00.Z", "2024-05-01T12:00:00+2:00",
         "2024-05-01T12:00:00Z trailing", "2024-05-01 12:00:00Z", "２０２４-05-01T12:00:00Z"})
     EXPECT_FALSE(parse_iso8601(bad)) << bad;
+}
+
+TEST(Vda5050State, TheSampleStateIsTranslated) {
+  std::ifstream in(std::string(PSS_SAMPLES_DIR) + "/vda5050/state.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  const StateTranslation t = translate_state(text.str());
+  ASSERT_TRUE(t.sync) << t.detail;
+  EXPECT_EQ(t.sync->robot, "Acme_Robotics-AGV-0042");
+  EXPECT_DOUBLE_EQ(t.sync->stamp, 1714564800.25);
+  EXPECT_DOUBLE_EQ(t.sync->v, 0.35);
+  ASSERT_TRUE(t.sync->goal);
+  EXPECT_DOUBLE_EQ(t.sync->goal->x(), 12.0);
 }
 
 }  // namespace
