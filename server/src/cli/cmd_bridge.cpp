@@ -257,8 +257,10 @@ int bridge_ros(int argc, char** argv) {
       if (sigtimedwait(&stop, nullptr, &second) >= 0) return 0;
   }
   node.start();
-  log.line("robot " + id + " from " + node_options.pose_topic + ", " + node_options.odom_topic +
-           ", " + node_options.goal_topic + " every " + format_seconds(node_options.period) +
+  std::string topics;  // as resolved in the node's namespace
+  for (const auto& [name, _] : node.status()["topics"].items())
+    topics += (topics.empty() ? "" : ", ") + name;
+  log.line("robot " + id + " from " + topics + " every " + format_seconds(node_options.period) +
            " s to " + args.string("server"));
   auto status = [&] {
     nlohmann::ordered_json j = {{"event", "status"}, {"robot", id}};
