@@ -8,33 +8,9 @@
 #include <string>
 
 #include "pss/predictor/world.hpp"
+#include "test_paths.hpp"
 
 namespace pss::test {
-
-inline std::filesystem::path models_dir() {
-  return PSS_MODELS_DIR;
-}
-
-inline std::filesystem::path shared_dir() {
-  if (const char* env = std::getenv("PSS_SHARED_DIR"); env != nullptr && *env != '\0') return env;
-  return PSS_SHARED_DIR;
-}
-
-// the Willow Garage map of ../shared/data/willow, or empty when that folder is absent
-inline std::filesystem::path willow_yaml() {
-  const auto p = shared_dir() / "data" / "willow" / "willow.yaml";
-  return std::filesystem::exists(p) ? p : std::filesystem::path{};
-}
-
-inline std::filesystem::path office_manifest() {
-  return models_dir() / "office" / "world.json";
-}
-
-inline std::filesystem::path output_dir() {
-  std::filesystem::path p = PSS_TEST_OUTPUT_DIR;
-  std::filesystem::create_directories(p);
-  return p;
-}
 
 // A closed rectangular room [0, sx] x [0, sy], walls of `thickness` outside it, `height` tall,
 // on a floor slab just below z = 0; materials: 0 walls (plaster), 1 floor. The B21 drives in it.

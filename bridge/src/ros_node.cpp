@@ -11,6 +11,8 @@ namespace pss::bridge {
 
 namespace {
 
+constexpr double kGoalStampStep = 1e-6;  // s; more than a double's step near 2e9 s (2.4e-7)
+
 double wall_now() {
   return ros::WallTime::now().toSec();
 }
@@ -57,6 +59,9 @@ struct RosNode::Impl {
         ++unchanged;
         return;
       }
+      // a goal before any newer pose or odometry: the server keeps only a newer stamp, so 1 us
+      // after the sync before (the robot moves micrometres in that time)
+      if (last_sent && sample->stamp <= *last_sent) sample->stamp = *last_sent + kGoalStampStep;
       last_sent = sample->stamp;
       ++sent;
       on_goal += goal ? 1 : 0;

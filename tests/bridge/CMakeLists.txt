@@ -7,7 +7,8 @@ pss_add_test(bridge_tests
     vda5050_state_test.cpp
   LIBS pss::bridge nlohmann_json::nlohmann_json
 )
-target_compile_definitions(bridge_tests PRIVATE PSS_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+target_compile_definitions(bridge_tests PRIVATE PSS_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
+                                                PSS_BINARY="$<TARGET_FILE:pss>")
 
 pss_add_test(bridge_cli_tests
   SOURCES

@@ -25,27 +25,13 @@
 #include <thread>
 #include <vector>
 
+#include "server/run_process.hpp"
+#include "test_paths.hpp"
+
 // after Eigen: see sync_sender.cpp
 #include <httplib.h>
 
 namespace pss::test {
-
-inline std::filesystem::path output_dir() {
-  std::filesystem::path p = PSS_TEST_OUTPUT_DIR;
-  std::filesystem::create_directories(p);
-  return p;
-}
-
-inline std::filesystem::path office_manifest() {
-  return std::filesystem::path(PSS_MODELS_DIR) / "office" / "world.json";
-}
-
-// writes `text` to a file of the test output folder and returns its path
-inline std::string write_file(const std::string& name, const std::string& text) {
-  const auto path = output_dir() / name;
-  std::ofstream(path) << text;
-  return path.string();
-}
 
 // A child process: argv[0] is the program (searched in PATH), stdout and stderr in files of
 // the test output folder named after `name`.
@@ -186,40 +172,6 @@ inline nlohmann::json last_event(const std::string& text, const std::string& eve
     if (j.is_object() && j.value("event", "") == event) found = j;
   }
   return found;
-}
-
-// `pss ARGS` (shell words) run to the end: its exit code, stdout and stderr
-struct PssRun {
-  int code = -1;
-  std::string out, err;
-};
-inline PssRun run_pss(const std::string& args) {
-  static int counter = 0;
-  const auto err =
-      output_dir() / ("pss_stderr_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-  const std::string command = std::string(PSS_BINARY) + " " + args + " 2>" + err.string();
-  PssRun r;
-  std::FILE* p = ::popen(command.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[65536];
-  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  std::ifstream in(err);
-  std::stringstream s;
-  s << in.rdbuf();
-  r.err = s.str();
-  std::filesystem::remove(err);
-  return r;
-}
-
-// the JSON objects of a .jsonl file, blank lines skipped
-inline std::vector<nlohmann::json> read_jsonl(const std::filesystem::path& p) {
-  std::vector<nlohmann::json> out;
-  std::ifstream in(p);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
-  return out;
 }
 
 // the robot clock of a server started without an offset: now, in Unix seconds

@@ -22,31 +22,42 @@ using nlohmann::json;
 
 class RosBridgeTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    if (!test::on_path("roscore"))
-      GTEST_SKIP() << "roscore not installed (scripts/setup.sh installs ros-core)";
-    // a private master, everything on loopback
+  // one private master and one ROS client for all the tests of the process (roscpp cannot be
+  // initialised twice)
+  static void SetUpTestSuite() {
+    if (!test::on_path("roscore")) return;
     master_port_ = test::free_port();
     const std::string uri = "http://127.0.0.1:" + std::to_string(master_port_);
     ::setenv("ROS_MASTER_URI", uri.c_str(), 1);
-    ::setenv("ROS_IP", "127.0.0.1", 1);
+    ::setenv("ROS_IP", "127.0.0.1", 1);  // everything on loopback
     ::unsetenv("ROS_HOSTNAME");
     ::setenv("ROS_HOME", test::output_dir().c_str(), 1);  // roscore's logs
-    master_ = std::make_unique<test::Process>(
+    master_ = new test::Process(
         "roscore", std::vector<std::string>{"roscore", "-p", std::to_string(master_port_)});
-    ASSERT_TRUE(test::wait_for([&] { return test::listening(master_port_); }, 60.0))
-        << master_->err();
+    if (!test::wait_for([] { return test::listening(master_port_); }, 60.0)) return;
     int argc = 1;
     char name[] = "ros_bridge_test";
     char* argv[] = {name, nullptr};
     ros::init(argc, argv, "ros_bridge_test",
               ros::init_options::AnonymousName | ros::init_options::NoSigintHandler);
-    ASSERT_TRUE(test::wait_for([] { return ros::master::check(); }, 30.0));
-    node_ = std::make_unique<ros::NodeHandle>();
+    if (!test::wait_for([] { return ros::master::check(); }, 30.0)) return;
+    node_ = new ros::NodeHandle();
+  }
+  static void TearDownTestSuite() {
+    delete node_;
+    node_ = nullptr;
+    if (ros::isInitialized()) ros::shutdown();
+    delete master_;
+    master_ = nullptr;
+  }
+
+  void SetUp() override {
+    if (!test::on_path("roscore"))
+      GTEST_SKIP() << "roscore not installed (scripts/setup.sh installs ros-core)";
+    ASSERT_NE(node_, nullptr) << "roscore did not start: " << master_->err();
     pose_ = node_->advertise<geometry_msgs::PoseWithCovarianceStamped>("/amcl_pose", 1, true);
     odom_ = node_->advertise<nav_msgs::Odometry>("/odom", 10);
     goal_ = node_->advertise<geometry_msgs::PoseStamped>("/move_base/current_goal", 1, true);
-
     server_port_ = test::free_port();
     server_ = test::start_serve("ros_serve", server_port_, serve_args());
     ASSERT_TRUE(server_->running()) << server_->err();
@@ -55,9 +66,9 @@ class RosBridgeTest : public ::testing::Test {
     stop_odometry_ = true;
     if (odometry_.joinable()) odometry_.join();
     bridge_.reset();
-    node_.reset();
-    if (ros::isInitialized()) ros::shutdown();
-    master_.reset();
+    pose_.shutdown();
+    odom_.shutdown();
+    goal_.shutdown();
   }
 
   std::vector<std::string> serve_args() const {
@@ -133,9 +144,11 @@ class RosBridgeTest : public ::testing::Test {
                           r["sync"]["goal"]["y"].get<double>());
   }
 
-  int master_port_ = 0, server_port_ = 0;
-  std::unique_ptr<test::Process> master_, server_, bridge_;
-  std::unique_ptr<ros::NodeHandle> node_;
+  static inline int master_port_ = 0;
+  static inline test::Process* master_ = nullptr;
+  static inline ros::NodeHandle* node_ = nullptr;
+  int server_port_ = 0;
+  std::unique_ptr<test::Process> server_, bridge_;
   ros::Publisher pose_, odom_, goal_;
   std::thread odometry_;
   std::atomic<bool> stop_odometry_{false};
@@ -175,7 +188,8 @@ TEST_F(RosBridgeTest, TheRobotReachesTheServerWithItsGoalAndSyncsResumeAfterARes
   EXPECT_NEAR((*state)["x"].get<double>(), 3.0, 1e-9);
   EXPECT_NEAR((*state)["y"].get<double>(), 2.0, 1e-9);
 
-  // a new goal goes at once: well within the 4 s period (1.5 s leaves room for a loaded machine)
+  // a new goal goes at once: within half the 4 s period, which a periodic sync could not do
+  // (half, not less: a loaded machine delays the callbacks and the request)
   const auto asked = std::chrono::steady_clock::now();
   publish_goal(12.0, 4.5);
   ASSERT_TRUE(test::wait_for(
@@ -186,8 +200,12 @@ TEST_F(RosBridgeTest, TheRobotReachesTheServerWithItsGoalAndSyncsResumeAfterARes
       10.0));
   const double took =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
-  EXPECT_LT(took, 1.5);
-  EXPECT_GE(status()["samples"].value("on_goal", 0), 2);
+  EXPECT_LT(took, 2.0);
+  // the status line comes every 0.1 s: it may follow the sync
+  EXPECT_TRUE(test::wait_for([&] { return status()["samples"].value("on_goal", 0) >= 2; }, 5.0));
+  // no sync was dropped as a duplicate: a goal that comes before newer odometry is stamped after
+  // the sync before
+  EXPECT_EQ(status()["sender"].value("dropped", -1), 0);
 
   // the server goes away: the bridge counts what it could not send and keeps going
   server_->stop(SIGKILL);
@@ -220,7 +238,9 @@ TEST_F(RosBridgeTest, SaysWhichTopicItHasNotHeardFromAndTakesItsIdFromTheNamespa
       test::wait_for([&] { return !test::robot_entry(server_port_, "robot7").is_null(); }, 10.0))
       << bridge_->err();
   EXPECT_EQ(test::robot_entry(server_port_, "robot7")["sync"]["velocity"]["v"], 0.0);
-  EXPECT_TRUE(status()["topics"]["/robot7/silent_odom"]["silent"].get<bool>());
+  // the status line (every 0.1 s) says so too, once it follows the warning
+  EXPECT_TRUE(test::wait_for(
+      [&] { return status()["topics"]["/robot7/silent_odom"].value("silent", false); }, 5.0));
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // ROS 1 bags: a bag written here (rosbag storage) of a robot driving in a 6 m x 4 m room —
 // localisation at 2 Hz, odometry at 20 Hz in a frame of its own with 2% scale drift, two
-// navigation goals and a laser at 5 Hz, compressed — read back as recorded, and imported by `pss import
-// rosbag` into a truth through every pose, syncs with the goals given, a map with the room's
+// navigation goals and a laser at 5 Hz, compressed — read back as recorded, and imported by `pss
+// import rosbag` into a truth through every pose, syncs with the goals given, a map with the room's
 // walls, which `pss evaluate` scores. C++17, like ROS 1's headers.
 #include "pss/bridge/rosbag_reader.hpp"
 
@@ -149,8 +149,8 @@ TEST(RosbagImport, ABagBecomesTheFilesOfACarmenImportAndIsEvaluated) {
   const fs::path bag = write_bag("robot.bag");
   const fs::path out = test::output_dir() / "rosbag_import";
   fs::remove_all(out);
-  const test::PssRun r = test::run_pss("import rosbag " + bag.string() + " --out " + out.string() +
-                                       " --runs 2 --period 3");
+  const test::Run r = test::run_pss("import rosbag " + bag.string() + " --out " + out.string() +
+                                    " --runs 2 --period 3");
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(out / "import.json");
   const json import = json::parse(in);
@@ -195,7 +195,7 @@ TEST(RosbagImport, ABagBecomesTheFilesOfACarmenImportAndIsEvaluated) {
   EXPECT_GT(import["map"]["occupied_cells"].get<int>(), 300);  // 20 m of wall at 5 cm
 
   // and pss evaluate scores it
-  const test::PssRun e =
+  const test::Run e =
       test::run_pss("evaluate --world " + (out / "map.yaml").string() + " --runs " + out.string() +
                     " --predictors pss,extrapolation --rate 2 --no-plots");
   ASSERT_EQ(e.code, 0) << e.err;
@@ -227,7 +227,7 @@ TEST(RosbagImport, BadBagsAndOptionsSayWhatIsWrong) {
         "import rosbag " + bag.string() + " --out " + out.string() + " --map /no/map.yaml",
         "import rosbag " + bag.string(),
         "import rosbag " + bag.string() + " --out " + out.string() + " --period 0"}) {
-    const test::PssRun r = test::run_pss(args);
+    const test::Run r = test::run_pss(args);
     EXPECT_EQ(r.code, 1) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
   }

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "bridge/processes.hpp"
 #include "gtest/gtest.h"
 
 // after Eigen (see sync_sender.cpp)
@@ -144,21 +145,8 @@ TEST(SyncSender, AWrongTokenIsRejectedNotRetried) {
   EXPECT_EQ(server.bodies().size(), 0u);
 }
 
-// a free loopback port, for a server that is not there yet
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
 TEST(SyncSender, WhileTheServerIsDownTheNewestMessageWaitsAndGoesWhenItIsBack) {
-  const int port = free_port();
+  const int port = test::free_port();  // a server that is not there yet
   BridgeLog log("test: ");
   SenderOptions options;
   options.token = "secret";

@@ -224,7 +224,7 @@ TEST(Vda5050BridgeCli, BadCommandLinesSayWhatIsWrong) {
         std::string("bridge vda5050 --mqtt mqtt://x --server http://y --topic 'a/#/b'"),
         std::string("bridge vda5050 --mqtt mqtt://x --server http://y --bogus"),
         std::string("bridge nosuch")}) {
-    const test::PssRun r = test::run_pss(args);
+    const test::Run r = test::run_pss(args);
     EXPECT_EQ(r.code, 1) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
   }

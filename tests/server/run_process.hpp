@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "test_util.hpp"
+#include "test_paths.hpp"
 
 namespace pss::test {
 

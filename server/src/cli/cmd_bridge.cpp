@@ -98,15 +98,20 @@ sigset_t block_stop_signals() {
   return stop;
 }
 
-// until SIGINT or SIGTERM: `status()` as a line every `every` seconds (never when 0)
+// until SIGINT or SIGTERM: `status()` as a line every `every` seconds (never when 0), and
+// once more at the end as the event "stopped"; the exit code
 template <class Status>
-void run_until_stopped(const sigset_t& stop, double every, Status status) {
+int run_until_stopped(const sigset_t& stop, double every, Status status) {
   timespec period{};
   const double wait = every > 0.0 ? every : 3600.0;
   period.tv_sec = static_cast<time_t>(wait);
   period.tv_nsec = static_cast<long>((wait - static_cast<double>(period.tv_sec)) * 1e9);
   while (sigtimedwait(&stop, nullptr, &period) < 0)
     if (every > 0.0) print_line(status());
+  nlohmann::ordered_json last = status();
+  last["event"] = "stopped";
+  print_line(last);
+  return 0;
 }
 
 int bridge_vda5050(int argc, char** argv) {
@@ -152,11 +157,7 @@ int bridge_vda5050(int argc, char** argv) {
     j.update(bridge.status());
     return j;
   };
-  run_until_stopped(stop, server.status_every, status);
-  nlohmann::ordered_json last = status();
-  last["event"] = "stopped";
-  print_line(last);
-  return 0;
+  return run_until_stopped(stop, server.status_every, status);
 }
 
 // the robot id of a ROS node: its namespace with `/` between parts as `_`, else "ros"
@@ -258,7 +259,8 @@ int bridge_ros(int argc, char** argv) {
   }
   node.start();
   std::string topics;  // as resolved in the node's namespace
-  for (const auto& [name, _] : node.status()["topics"].items())
+  const nlohmann::ordered_json started = node.status();
+  for (const auto& [name, _] : started["topics"].items())
     topics += (topics.empty() ? "" : ", ") + name;
   log.line("robot " + id + " from " + topics + " every " + format_seconds(node_options.period) +
            " s to " + args.string("server"));
@@ -268,11 +270,7 @@ int bridge_ros(int argc, char** argv) {
     j["sender"] = to_json(sender.counters());
     return j;
   };
-  run_until_stopped(stop, server.status_every, status);
-  nlohmann::ordered_json last = status();
-  last["event"] = "stopped";
-  print_line(last);
-  return 0;
+  return run_until_stopped(stop, server.status_every, status);
 }
 
 }  // namespace

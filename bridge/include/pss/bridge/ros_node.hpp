@@ -2,8 +2,9 @@
 // localisation pose (geometry_msgs/PoseWithCovarianceStamped), the odometry (nav_msgs/Odometry)
 // and the navigation goal (geometry_msgs/PoseStamped); every `period` seconds, and at once when
 // a goal arrives, hands the sample of ros_sync.hpp to `send` (on the node's callback thread). A
-// sample no newer than the one sent before is not sent again, unless a goal came. C++17: ROS 1's
-// message headers compile only as such.
+// sample no newer than the one sent before is not sent again, unless a goal came: then it is
+// stamped 1 us after the one before, so that the server takes it. C++17: ROS 1's message headers
+// compile only as such.
 #pragma once
 
 #include <functional>
