@@ -101,7 +101,8 @@ include(GNUInstallDirs)
 install(TARGETS pss RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pss/models
         FILES_MATCHING PATTERN "*.json" PATTERN "*.obj" PATTERN "*.mtl" PATTERN "*.md")
-install(DIRECTORY samples/missions samples/experiment DESTINATION ${CMAKE_INSTALL_DATADIR}/pss/samples
+install(DIRECTORY samples/missions samples/experiment samples/ros samples/vda5050
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/pss/samples USE_SOURCE_PERMISSIONS
         PATTERN "__pycache__" EXCLUDE)
 install(FILES deploy/pss.service DESTINATION lib/systemd/system)
 install(FILES deploy/pss.env DESTINATION ${CMAKE_INSTALL_DATADIR}/pss)
