@@ -214,6 +214,30 @@ TEST_F(Vda5050BridgeTest, KeepsGoingWhileTheServerIsDown) {
   EXPECT_TRUE(bridge_->running());
 }
 
+TEST_F(Vda5050BridgeTest, SyncsGoByUdpWhenAsked) {
+  // a server with a UDP intake, and a second bridge that sends there
+  const int http_port = test::free_port();
+  const int udp_port = test::free_port();  // a free TCP port number; UDP's is free as well here
+  auto server = test::start_serve("vda_serve_udp", http_port,
+                                  {"--world", test::office_manifest().string(), "--sync-token",
+                                   "tok", "--udp-port", std::to_string(udp_port)});
+  ASSERT_TRUE(server->running()) << server->err();
+  bridge_ = std::make_unique<test::Process>(
+      "vda_bridge_udp", std::vector<std::string>{PSS_BINARY, "bridge", "vda5050", "--mqtt",
+                                                 "mqtt://127.0.0.1:" + std::to_string(broker_port_),
+                                                 "--udp", "127.0.0.1:" + std::to_string(udp_port),
+                                                 "--sync-token", "tok", "--status-every", "0.1"});
+  ASSERT_TRUE(test::wait_for([&] { return status().value("broker_connected", false); }, 30.0))
+      << bridge_->err();
+  const double stamp = std::floor(test::unix_now()) - 1.0;
+  publish("acme", "agv-9", agv_state("acme", "agv-9", stamp, 2, 3, 0, 0.2, 0, 8, 2).dump());
+  ASSERT_TRUE(
+      test::wait_for([&] { return !test::robot_entry(http_port, "acme-agv-9").is_null(); }, 10.0))
+      << bridge_->err();
+  EXPECT_DOUBLE_EQ(test::robot_entry(http_port, "acme-agv-9")["sync"]["pose"]["y"].get<double>(),
+                   3.0);
+}
+
 TEST(Vda5050BridgeCli, BadCommandLinesSayWhatIsWrong) {
   for (const std::string& args :
        {std::string("bridge vda5050 --server http://127.0.0.1:1"),

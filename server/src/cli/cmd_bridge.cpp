@@ -23,10 +23,10 @@ using namespace pss::bridge;
 
 // the options of both bridges: where the server is and how to reach it
 void append_server_options(std::vector<OptionSpec>& specs) {
-  specs.push_back({"server", "URL", "the PSS server, http://HOST:PORT (required)"});
+  specs.push_back({"server", "URL", "the PSS server, http://HOST:PORT (required unless --udp)"});
   specs.push_back({"sync-token", "T", "the server's sync token (default $PSS_SYNC_TOKEN)"});
-  specs.push_back(
-      {"udp", "HOST:PORT", "send each sync as a UDP datagram there (pss serve --udp-port)"});
+  specs.push_back({"udp", "HOST:PORT",
+                   "send each sync as a UDP datagram there instead (pss serve --udp-port)"});
   specs.push_back(
       {"status-every", "S", "a status line (JSON) every S seconds, 0 none (default 10)"});
   specs.push_back({"trace", "", "a JSON line on stdout for every sync the server answered"});
@@ -34,6 +34,7 @@ void append_server_options(std::vector<OptionSpec>& specs) {
 
 struct ServerOptions {
   ServerUrl url;
+  std::string target;  // where the syncs go, for the log
   SenderOptions sender;
   double status_every = 10.0;
   bool trace = false;
@@ -41,14 +42,19 @@ struct ServerOptions {
 
 ServerOptions server_options(const Args& args) {
   ServerOptions o;
-  o.url = parse_server_url(args.string("server"));
+  if (args.has("udp")) {
+    o.sender.udp = parse_udp_target(args.string("udp"));
+    o.target = "udp://" + args.string("udp");
+  } else {
+    o.url = parse_server_url(args.string("server"));
+    o.target = args.string("server");
+  }
   if (args.has("sync-token")) {
     o.sender.token = args.string("sync-token");
   } else if (const char* env = std::getenv("PSS_SYNC_TOKEN"); env != nullptr && *env != '\0') {
     o.sender.token = env;
   }
   if (o.sender.token && o.sender.token->empty()) throw Error("--sync-token: must not be empty");
-  if (args.has("udp")) o.sender.udp = parse_udp_target(args.string("udp"));
   o.status_every = args.number_or("status-every", o.status_every);
   if (!(o.status_every >= 0.0 && o.status_every <= 86400.0))
     throw Error("--status-every must lie in [0, 86400] s");
@@ -263,7 +269,7 @@ int bridge_ros(int argc, char** argv) {
   for (const auto& [name, _] : started["topics"].items())
     topics += (topics.empty() ? "" : ", ") + name;
   log.line("robot " + id + " from " + topics + " every " + format_seconds(node_options.period) +
-           " s to " + args.string("server"));
+           " s to " + server.target);
   auto status = [&] {
     nlohmann::ordered_json j = {{"event", "status"}, {"robot", id}};
     j.update(node.status());
