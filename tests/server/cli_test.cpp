@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/run_process.hpp"
+#include "test_util.hpp"
 
 namespace pss {
 namespace {

@@ -13,6 +13,7 @@
 #include "pss/renderer/contact_sheet.hpp"
 #include "pss/renderer/image.hpp"
 #include "server/run_process.hpp"
+#include "test_util.hpp"
 
 namespace pss {
 namespace {

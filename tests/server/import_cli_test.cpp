@@ -13,6 +13,7 @@
 #include <set>
 
 #include "server/run_process.hpp"
+#include "test_util.hpp"
 
 namespace pss {
 namespace {

@@ -9,6 +9,7 @@
 
 #include "pss/predictor/motion_model.hpp"
 #include "server/run_process.hpp"
+#include "test_util.hpp"
 
 namespace pss {
 namespace {
