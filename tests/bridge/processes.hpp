@@ -25,6 +25,8 @@
 #include <thread>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "server/run_process.hpp"
 #include "test_paths.hpp"
 
@@ -33,13 +35,23 @@
 
 namespace pss::test {
 
+// where a child process of the running test writes: the test output folder, the file named
+// after the test and `name` (tests of one suite run side by side, each in a process of its own)
+inline std::filesystem::path process_file(const std::string& name, const char* suffix) {
+  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string test =
+      info == nullptr ? "suite-" + std::to_string(::getpid())  // a suite's set-up: its process
+                      : std::string(info->test_suite_name()) + "." + info->name();
+  return output_dir() / (test + "." + name + suffix);
+}
+
 // A child process: argv[0] is the program (searched in PATH), stdout and stderr in files of
-// the test output folder named after `name`.
+// the test output folder named after the test and `name`.
 class Process {
  public:
   Process(const std::string& name, std::vector<std::string> argv,
           const std::vector<std::string>& env = {})
-      : out_(output_dir() / (name + ".out")), err_(output_dir() / (name + ".err")) {
+      : out_(process_file(name, ".out")), err_(process_file(name, ".err")) {
     // nothing of an earlier run is read as this one's
     std::filesystem::remove(out_);
     std::filesystem::remove(err_);
