@@ -263,7 +263,7 @@ struct SyncSender::Impl {
     idle.notify_all();
     if (was_reachable)
       log.line("server " + server.host + ":" + std::to_string(server.port) + " unreachable (" +
-               why + "); retrying with backoff, newest message a robot kept");
+               why + "); each robot's newest sync waits and is retried with backoff");
     else
       log.limited("unreachable", "server still unreachable (" + why + "), " +
                                      std::to_string(failed) + " tries failed so far");

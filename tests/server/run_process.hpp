@@ -11,6 +11,11 @@
 #include <vector>
 
 #include "test_paths.hpp"
+// the worlds of test_util.hpp for the suites that build them (C++20); the ROS suites, C++17 like
+// ROS 1's headers, take only the process helpers
+#if __cplusplus > 201703L
+#include "test_util.hpp"
+#endif
 
 namespace pss::test {
 
