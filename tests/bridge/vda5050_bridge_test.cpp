@@ -50,7 +50,9 @@ class Vda5050BridgeTest : public ::testing::Test {
   // publishes one payload on the state topic of an AGV
   void publish(const std::string& manufacturer, const std::string& serial,
                const std::string& payload) {
-    const std::string file = test::write_file("vda_payload.json", payload);
+    // a file of this test process (tests of the suite run side by side)
+    const std::string file =
+        test::write_file("vda_payload." + std::to_string(::getpid()) + ".json", payload);
     const std::string topic = "uagv/v2/" + manufacturer + "/" + serial + "/state";
     const std::string command = "mosquitto_pub -h 127.0.0.1 -p " + std::to_string(broker_port_) +
                                 " -t '" + topic + "' -f '" + file + "'";
