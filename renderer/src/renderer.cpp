@@ -169,7 +169,7 @@ struct Renderer::Gpu {
     GLint opaque_count = 0;
     std::vector<WorldChunk> chunks;  // of the opaque part, those from large_first drawn last
     std::size_t large_first = 0;
-    bool world_closed = false;       // back faces may be culled
+    bool world_closed = false;  // back faces may be culled
     Mesh robot;
     bool robot_closed = false;
     Mesh shadow;

@@ -9,12 +9,12 @@
 #include <functional>
 #include <sstream>
 
+#include "format.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/sensor_overlays.hpp"
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/camera.hpp"
 #include "pss/renderer/jpeg.hpp"
-#include "format.hpp"
 #include "pss/server/query.hpp"
 #include "pss/server/render_pool.hpp"
 #include "pss/server/service.hpp"
@@ -106,10 +106,10 @@ FrameRoutes::Params FrameRoutes::parse(const httplib::Request& req, bool stream)
   const World& world = service_.world();
   const Query query(req.params);
   Params q;
-  q.width = static_cast<int>(
-      query.integer("width", 640, static_cast<std::size_t>(options_.max_width)));
-  q.height = static_cast<int>(
-      query.integer("height", 480, static_cast<std::size_t>(options_.max_height)));
+  q.width =
+      static_cast<int>(query.integer("width", 640, static_cast<std::size_t>(options_.max_width)));
+  q.height =
+      static_cast<int>(query.integer("height", 480, static_cast<std::size_t>(options_.max_height)));
   q.predictor = query.predictor(true);
   q.camera = query.text("camera", default_camera(world));
   const auto names = camera_names(world);
@@ -146,8 +146,9 @@ void FrameRoutes::frame(const std::string& robot, const httplib::Request& req,
   if (pool_ == nullptr) throw ServiceError(503, "rendering is off in this server");
 
   // the same prediction, view and format: the same ETag (and a 304 for a client that has it)
-  const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" + format_exact(p.sync.stamp) +
-                          "|" + format_exact(p.t) + "|" + q.key(format);
+  const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" +
+                          format_exact(p.sync.stamp) + "|" + format_exact(p.t) + "|" +
+                          q.key(format);
   char etag[32];
   std::snprintf(etag, sizeof etag, "\"%016zx\"", std::hash<std::string>{}(key));
   res.set_header("ETag", etag);
@@ -187,9 +188,12 @@ void FrameRoutes::mjpeg(const std::string& robot, const httplib::Request& req,
     const Prediction p = service_.predict(robot, std::nullopt, q.pss(), q.extrapolation());
     const std::string key = "stream|" + p.robot + "|" + std::to_string(p.generation) + "|" +
                             format_exact(p.t) + "|" + q.key(FrameFormat::jpeg);
-    auto frame = pool_->frame(key, [&] {
-      return frame_job(p, q, service_.world(), service_.planner(), FrameFormat::jpeg, false);
-    }, "stream " + channel);
+    auto frame = pool_->frame(
+        key,
+        [&] {
+          return frame_job(p, q, service_.world(), service_.planner(), FrameFormat::jpeg, false);
+        },
+        "stream " + channel);
     if (frame.wait_for(std::chrono::duration<double>(options_.frame_timeout)) !=
         std::future_status::ready)
       throw ServiceError(503, "the frame took too long");
@@ -223,8 +227,8 @@ void FrameRoutes::plan(const httplib::Request& req, httplib::Response& res) {
   const Query query(req.params);
   const auto width =
       static_cast<int>(query.integer("width", 640, static_cast<std::size_t>(options_.max_width)));
-  const auto height = static_cast<int>(
-      query.integer("height", 480, static_cast<std::size_t>(options_.max_height)));
+  const auto height =
+      static_cast<int>(query.integer("height", 480, static_cast<std::size_t>(options_.max_height)));
   if (pool_ == nullptr) throw ServiceError(503, "rendering is off in this server");
 
   // the world rectangle the top camera shows: its clip-space corners taken back to the floor
@@ -239,13 +243,16 @@ void FrameRoutes::plan(const httplib::Request& req, httplib::Response& res) {
   res.set_header("Cache-Control", "max-age=3600");
 
   const std::string key = "plan|" + std::to_string(width) + "x" + std::to_string(height);
-  auto frame = pool_->frame(key, [&] {
-    FrameJob job;
-    job.camera = "top";
-    job.width = width;
-    job.height = height;
-    return job;
-  }, req.remote_addr);
+  auto frame = pool_->frame(
+      key,
+      [&] {
+        FrameJob job;
+        job.camera = "top";
+        job.width = width;
+        job.height = height;
+        return job;
+      },
+      req.remote_addr);
   if (frame.wait_for(std::chrono::duration<double>(options_.frame_timeout)) !=
       std::future_status::ready)
     throw ServiceError(503, "the frame took too long");

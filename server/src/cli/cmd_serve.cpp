@@ -140,8 +140,8 @@ int run_serve(int argc, char** argv) {
   render_options.cache_mib = args.number_or("frame-cache-mib", 32.0);
   http_options.max_streams = static_cast<std::size_t>(args.integer_or("max-streams", 32, 0, 10000));
   // every stream holds a connection worker while it is open: keep as many again for the rest
-  http_options.connections.workers = std::max(http_options.connections.workers,
-                                              static_cast<int>(http_options.max_streams) + 32);
+  http_options.connections.workers =
+      std::max(http_options.connections.workers, static_cast<int>(http_options.max_streams) + 32);
   if (!(render_options.cache_mib >= 0.0 && render_options.cache_mib <= 65536.0))
     throw Error("--frame-cache-mib: expected 0..65536");
 

@@ -1,9 +1,10 @@
 // The HTTP API of DESIGN.md: sync intake, robots, state, syncs, frames and streams
-// (frame_routes.hpp), cameras, the embedded browser viewer, /healthz and /metrics. The routes are one table (http_server.cpp) that reads
-// as the API; requests are parsed and routed by cpp-httplib and read off the network by
-// Connections (connections.hpp: slow or idle clients hold no thread). Every handler catches
-// everything at its boundary: a ServiceError answers its status, any other failure 500, always
-// as {"error": "..."}; cpp-httplib's own errors (404, 413, ...) get the same JSON body.
+// (frame_routes.hpp), cameras, the embedded browser viewer, /healthz and /metrics. The routes are
+// one table (http_server.cpp) that reads as the API; requests are parsed and routed by cpp-httplib
+// and read off the network by Connections (connections.hpp: slow or idle clients hold no thread).
+// Every handler catches everything at its boundary: a ServiceError answers its status, any other
+// failure 500, always as {"error": "..."}; cpp-httplib's own errors (404, 413, ...) get the same
+// JSON body.
 //
 // Limits: bodies over 64 KiB answer 413, a sync without Content-Type application/json 415, a
 // known path with the wrong method 405, frame sizes outside 1..1920 x 1..1080 400, syncs?limit=
