@@ -381,12 +381,7 @@ void Connections::read_loop() {
         if (::read(wake_fd_, &count, sizeof count) < 0) {
           // nothing to read: woken for another reason
         }
-        std::vector<std::unique_ptr<Connection>> back;
-        {
-          const std::lock_guard lock(mutex_);
-          back.swap(returned_);
-        }
-        for (auto& c : back) park(std::move(c));
+        park_returned();
       } else if (const auto it = parked_.find(fd); it != parked_.end()) {
         on_readable(*it->second);
         evaluate(it->second);
@@ -400,6 +395,15 @@ void Connections::read_loop() {
   }
   for (auto& [fd, c] : parked_) close(std::move(c));
   parked_.clear();
+}
+
+void Connections::park_returned() {
+  std::vector<std::unique_ptr<Connection>> back;
+  {
+    const std::lock_guard lock(mutex_);
+    back.swap(returned_);
+  }
+  for (auto& c : back) park(std::move(c));
 }
 
 void Connections::accept_all() {
@@ -427,8 +431,10 @@ void Connections::accept_all() {
     }
     set_nodelay(fd);
 
-    // at the limit: the connection that has waited longest for its request gives way
+    // at the limit: the connection that has waited longest for its request gives way (those
+    // answered a moment ago count among the waiting ones)
     if (open_.load() >= options_.max_connections) {
+      park_returned();
       auto victim = parked_.end();
       for (auto it = parked_.begin(); it != parked_.end(); ++it)
         if (!it->second->draining &&

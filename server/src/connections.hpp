@@ -68,6 +68,7 @@ class Connections {
   void on_readable(Connection& c);
   void evaluate(std::unique_ptr<Connection>& c);  // dispatches a complete request
   void park(std::unique_ptr<Connection> c);       // back into the reading thread's care
+  void park_returned();                           // parks those the workers have answered
   void close(std::unique_ptr<Connection> c);
   void reject(int fd, int status, const std::string& message);  // answers, then closes
   void sweep();                                                 // closes those past their deadline

@@ -154,6 +154,9 @@ TEST(ServeLimits, TheConnectionLimitMakesRoomOrAnswers503) {
     c.send(test::post_request("/api/v1/robots/a/sync", sync_body(stamp, 3.0, -1.0)));
     ASSERT_EQ(c.read_reply().status, 200);
   }
+  // the server saw it close (else, on a loaded machine, it is still one of the four at the limit
+  // when the fourth long request connects)
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   std::vector<std::unique_ptr<test::RawClient>> busy;
   for (int i = 0; i < 4; ++i) {
     busy.push_back(std::make_unique<test::RawClient>(serve.port()));
