@@ -180,20 +180,139 @@ PssPredictor::PssPredictor(const World& world, const ValueIterationPlanner& plan
 PssPredictor::~PssPredictor() = default;
 
 void PssPredictor::sync(const SyncMessage& m) {
+  // the calibration runs once the spread has been asked for (the members exist)
+  if (!ensemble_.empty()) calibrate(m);
   RolloutPredictor::sync(m);  // learns m, the members too
   for (auto& member : ensemble_) member->resynchronise(m);
+  rolled_from_newest_ = true;
 }
 
 void PssPredictor::learn(const SyncMessage& m) {
   profile_.add(m);
   for (auto& member : ensemble_) member->learn(m);
+  rolled_from_newest_ = false;  // sync() says otherwise
+  if (member_ != 0) return;     // the members are not calibrated
+  window_syncs_.push_back(m);
+  if (window_syncs_.size() > learning_window()) window_syncs_.pop_front();
 }
 
 void PssPredictor::enable_spread(bool on) {
   // once built, the members stay (following every sync) so that asking again costs no rebuild;
   // while the spread is off they are not rolled out
   spread_ = on;
-  if (on && ensemble_.empty()) build_ensemble();
+  if (on && ensemble_.empty()) {
+    build_ensemble();
+    if (synced()) {
+      // the pairs up to the newest sync, replayed (the newest is learned already)
+      const SyncMessage newest = window_syncs_.back();
+      window_syncs_.pop_back();
+      calibrate(newest);
+      window_syncs_.push_back(newest);
+    }
+  }
+}
+
+double PssPredictor::floor_spread() const {
+  return std::max(params_.spread_floor, jitter_);
+}
+
+double PssPredictor::raw_spread(double h, double scatter) const {
+  // per axis: the radial variances halved
+  return std::sqrt(0.5 * scatter + 0.5 * params_.residual_scale * residual_ * h * h);
+}
+
+std::optional<PssPredictor::CalibrationPair> PssPredictor::calibration_error(
+    const SyncMessage& next) {
+  const double h = next.stamp - sync_->stamp;
+  if (!(h > 0.0) || h > kPersistenceGap) return std::nullopt;
+  const PredictedState p = RolloutPredictor::predict(next.stamp);
+  // the factor on the raw spread that just puts the error within 2 spreads, the floor added in
+  // quadrature (none where the floor covers it)
+  const double e = std::hypot(p.pose.x - next.pose.x, p.pose.y - next.pose.y);
+  const double f = floor_spread(), raw = std::max(raw_spread(h, 0.0), 1e-9);
+  return CalibrationPair{h, 2.0 * std::sqrt(std::max(0.0, 0.25 * e * e - f * f)) / raw};
+}
+
+void PssPredictor::calibrate(const SyncMessage& m) {
+  if (!(m.stamp > calibrated_to_)) return;
+  const std::size_t most = params_.calibration_pairs;
+  if (rolled_from_newest_ && synced() && sync_->stamp < m.stamp && sync_->stamp >= calibrated_to_) {
+    // the usual case: this rollout is the one from the sync before m
+    if (const auto e = calibration_error(m)) calibration_.push_back(*e);
+  } else {
+    // replayed: a rollout of the main predictor's parameters from each sync of the pairs not
+    // yet covered, having learned all the syncs before it
+    std::vector<const SyncMessage*> syncs;
+    for (const SyncMessage& w : window_syncs_) syncs.push_back(&w);
+    syncs.push_back(&m);
+    std::size_t first = syncs.size() - 1;  // the first sync of the first pair to replay
+    while (first > 0 && syncs[first]->stamp > calibrated_to_ && syncs.size() - first <= most)
+      --first;
+    PssParams p = params_;
+    p.ensemble = 0;
+    PssPredictor replay(world_, planner_, p);
+    for (std::size_t i = 0; i + 1 < syncs.size(); ++i) {
+      if (i < first) {
+        replay.learn(*syncs[i]);
+        continue;
+      }
+      replay.sync(*syncs[i]);
+      if (const auto e = replay.calibration_error(*syncs[i + 1])) calibration_.push_back(*e);
+    }
+  }
+  while (calibration_.size() > most) calibration_.pop_front();
+  calibrated_to_ = m.stamp;
+
+  // all pairs alike: the factor that puts the coverage's share of the errors within 2 raw
+  // spreads, shrunk towards 1 (geometrically) while there are few
+  pooled_scale_ = 1.0;
+  if (calibration_.empty()) return;
+  std::vector<double> errors;
+  for (const CalibrationPair& c : calibration_) errors.push_back(c.error);
+  const double n = static_cast<double>(errors.size());
+  const double k =
+      std::clamp(0.5 * percentile(std::move(errors), params_.calibration_coverage), 0.1, 10.0);
+  pooled_scale_ = std::exp(n / (n + params_.calibration_prior) * std::log(k));
+}
+
+double PssPredictor::spread_scale(double h) const {
+  if (calibration_.empty()) return pooled_scale_;
+  // the pairs weighted by how alike their gaps are to h (in ln(gap)); where all are far from
+  // h, the nearest ones count
+  double longest = 0.0;
+  for (const CalibrationPair& c : calibration_) longest = std::max(longest, c.gap);
+  const double width = params_.calibration_width;
+  const auto distance = [&](double gap) { return std::log(std::max(h, 1e-3) / gap) / width; };
+  double least = std::numeric_limits<double>::infinity();
+  for (const CalibrationPair& c : calibration_)
+    least = std::min(least, std::pow(distance(c.gap), 2));
+  std::vector<std::pair<double, double>> weighted;  // error, weight
+  double sum = 0.0, sum2 = 0.0;
+  for (const CalibrationPair& c : calibration_) {
+    const double w = std::exp(-0.5 * (std::pow(distance(c.gap), 2) - least));
+    weighted.emplace_back(c.error, w);
+    sum += w;
+    sum2 += w * w;
+  }
+  std::sort(weighted.begin(), weighted.end());
+  double below = 0.0, q = weighted.back().first;
+  for (const auto& [error, w] : weighted) {
+    below += w;
+    if (below >= params_.calibration_coverage * sum) {
+      q = error;
+      break;
+    }
+  }
+  // those pairs' factor, shrunk towards the pooled one by their effective number
+  const double n = sum * sum / sum2;
+  const double k = std::clamp(0.5 * q, 0.1, 10.0);
+  const double a = n / (n + params_.calibration_prior);
+  const double scale = std::exp(a * std::log(k) + (1.0 - a) * std::log(pooled_scale_));
+  // longer after a sync than any pair was apart, errors may grow faster than the pairs showed:
+  // no narrower than the raw spread there
+  if (h <= longest) return scale;
+  const double b = std::exp(-0.5 * std::pow(std::log(h / longest) / width, 2));
+  return std::exp(b * std::log(scale) + (1.0 - b) * std::log(std::max(scale, 1.0)));
 }
 
 void PssPredictor::build_ensemble() {
@@ -229,10 +348,8 @@ PredictedState PssPredictor::predict(double t) {
   }
   if (!ensemble_.empty()) scatter /= static_cast<double>(ensemble_.size());
   const double h = std::max(0.0, s.since_sync);
-  // per axis: the radial variances halved
-  const double floor = std::max(params_.spread_floor, jitter_);
-  s.spread =
-      std::sqrt(floor * floor + 0.5 * scatter + 0.5 * params_.residual_scale * residual_ * h * h);
+  const double f = floor_spread(), m = spread_scale(h) * raw_spread(h, scatter);
+  s.spread = std::sqrt(f * f + m * m);
   return s;
 }
 

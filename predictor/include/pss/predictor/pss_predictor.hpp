@@ -31,7 +31,18 @@
 // learned parameters gives the spread of the route; what the route cannot know — how far the
 // robot really gets along it, including leaving a stop — is the stream's own residual of the
 // travelled distance between consecutive syncs against the speed model, for syncs that stand
-// and that drive apart. `spread` is the 1-sigma radius sqrt(ensemble variance + that residual).
+// and that drive apart. Together they give the raw 1-sigma radius sqrt(ensemble variance + that
+// residual) of the motion; the spread is it, scaled, with the localisation's jitter in
+// quadrature. The scale is what the stream shows of this predictor's own
+// errors: on each sync, where the rollout from the previous one put the robot at this sync's
+// stamp against where it is, over the raw spread there, for the last `calibration_pairs` pairs;
+// the scale puts `calibration_coverage` of those errors within 2 spreads, those of pairs about as
+// far apart as the time asked for weighing most (a robot's errors do not grow alike at every
+// gap), shrunk towards all pairs' scale, and that towards 1, while there are few; longer after a
+// sync than any pair was apart, the spread is not narrowed below the raw one. Pairs the
+// predictor did not roll out itself (learned only, or before the spread was asked for) are replayed
+// from the learning window when the spread is next needed, so that the scale, too, is the same
+// however the syncs arrived.
 //
 // The rollout is on a fixed grid of steps from the sync (RolloutPredictor): forward queries
 // continue it, an earlier query restarts it, and the same syncs and time give the same state.
@@ -40,6 +51,7 @@
 
 #include <Eigen/Core>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -81,6 +93,11 @@ struct PssParams {
   double spread_floor = 0.02;    // m: the least uncertainty of a reported position
   double residual_scale = 2.0;   // of the travel residual in the spread: real errors, a
                                  // robot that stops and goes, are heavier-tailed than Gaussian
+  // the spread's own calibration: the prediction's errors at the last pairs of syncs scale it
+  std::size_t calibration_pairs = 48;  // the most recent pairs of consecutive syncs
+  double calibration_coverage = 0.92;  // of their errors within 2 spreads
+  double calibration_prior = 8.0;      // pairs' worth of weight on the unscaled spread
+  double calibration_width = 0.35;     // of ln(gap): the pairs of gaps like the one asked for
 };
 
 // What the sync stream tells about how the robot really drives.
@@ -132,7 +149,10 @@ class PssPredictor : public RolloutPredictor {
   std::string_view name() const override { return "pss"; }
   void sync(const SyncMessage& m) override;
   void learn(const SyncMessage& m) override;
-  std::size_t learning_window() const override { return params_.history; }
+  // the profile's history, and before it the syncs of the calibration's pairs
+  std::size_t learning_window() const override {
+    return params_.history + params_.calibration_pairs + 1;
+  }
   void enable_spread(bool on) override;
   PredictedState predict(double t) override;
 
@@ -142,6 +162,14 @@ class PssPredictor : public RolloutPredictor {
   const DwaLimits& dwa_limits() const { return dwa_limits_; }
   double cruise_speed() const { return cruise_; }
   double speed_persistence() const { return speed_time_; }
+  // what the spread's calibration has learned: the pairs of syncs (oldest first), each its time
+  // apart and the rollout's error there over the raw spread, and the factor on the raw spread
+  // `h` seconds after a sync
+  struct CalibrationPair {
+    double gap, error;
+  };
+  const std::deque<CalibrationPair>& calibration() const { return calibration_; }
+  double spread_scale(double h) const;
   // the planner's latest intermediate target (world frame), the last decision, and whether
   // the simulated robot has reached its goal
   const std::optional<Eigen::Vector2d>& target() const { return target_; }
@@ -159,6 +187,15 @@ class PssPredictor : public RolloutPredictor {
   std::pair<double, double> desired(const RobotState& s, std::int64_t k) const;
   // the ensemble's members: this predictor's parameters, perturbed, with noisy sensors
   void build_ensemble();
+  // the least spread (the localisation's jitter), and the raw spread of the motion `h` seconds
+  // after the sync, given the ensemble's scatter (m^2), which the calibration scales
+  double floor_spread() const;
+  double raw_spread(double h, double scatter) const;
+  // the error of this rollout at `next`'s stamp over the raw spread there (main rollout only);
+  // none for a pair too far apart in time to tell
+  std::optional<CalibrationPair> calibration_error(const SyncMessage& next);
+  // brings the calibration up to the pair ending with `m`, before `m` is synced
+  void calibrate(const SyncMessage& m);
 
   const World& world_;
   const ValueIterationPlanner& planner_;
@@ -171,6 +208,13 @@ class PssPredictor : public RolloutPredictor {
   SpeedProfile profile_;
   std::vector<std::unique_ptr<PssPredictor>> ensemble_;  // empty until the spread is asked for
   bool spread_ = false;
+  // the calibration (main rollout only): the learning window's syncs, the errors of the recent
+  // pairs, the newest stamp they cover, whether this rollout is the one from the newest sync
+  std::deque<SyncMessage> window_syncs_;
+  std::deque<CalibrationPair> calibration_;
+  double calibrated_to_ = -std::numeric_limits<double>::infinity();
+  bool rolled_from_newest_ = false;
+  double pooled_scale_ = 1.0;  // all pairs alike, shrunk towards 1
   // the rollout's state besides the robot's
   Rng rng_{0};
   std::shared_ptr<const ValueFunction> value_function_;
