@@ -45,6 +45,9 @@ constexpr double kPersistenceCandidates[] = {0.5, 1.0,  1.5,  2.0,  3.0,  4.0,  
 constexpr double kDefaultPersistence = 4.0;
 // two positions of a standing robot further apart than this are a move, not jitter
 constexpr double kJitterMost = 0.3;  // m
+// the calibration's factor on the raw spread stays within these (a raw spread near 0, a robot
+// whose syncs never differ, would otherwise give any factor)
+constexpr double kLeastScale = 1e-2, kMostScale = 1e3;
 // the goal counts as in sight when the planner's target is this close to it
 constexpr double kGoalInSight = 0.1;  // m
 
@@ -181,7 +184,7 @@ PssPredictor::~PssPredictor() = default;
 
 void PssPredictor::sync(const SyncMessage& m) {
   // the calibration runs once the spread has been asked for (the members exist)
-  if (!ensemble_.empty()) calibrate(m);
+  if (!ensemble_.empty() && !replaying_) calibrate(m);
   RolloutPredictor::sync(m);  // learns m, the members too
   for (auto& member : ensemble_) member->resynchronise(m);
   rolled_from_newest_ = true;
@@ -212,6 +215,16 @@ void PssPredictor::enable_spread(bool on) {
   }
 }
 
+double PssPredictor::scatter_about(double t, const Pose2& pose) {
+  double scatter = 0.0;
+  for (auto& member : ensemble_) {
+    const PredictedState q = member->predict(t);
+    scatter +=
+        (q.pose.x - pose.x) * (q.pose.x - pose.x) + (q.pose.y - pose.y) * (q.pose.y - pose.y);
+  }
+  return ensemble_.empty() ? 0.0 : scatter / static_cast<double>(ensemble_.size());
+}
+
 double PssPredictor::floor_spread() const {
   return std::max(params_.spread_floor, jitter_);
 }
@@ -229,7 +242,8 @@ std::optional<PssPredictor::CalibrationPair> PssPredictor::calibration_error(
   // the factor on the raw spread that just puts the error within 2 spreads, the floor added in
   // quadrature (none where the floor covers it)
   const double e = std::hypot(p.pose.x - next.pose.x, p.pose.y - next.pose.y);
-  const double f = floor_spread(), raw = std::max(raw_spread(h, 0.0), 1e-9);
+  const double f = floor_spread();
+  const double raw = std::max(raw_spread(h, scatter_about(next.stamp, p.pose)), 1e-9);
   return CalibrationPair{h, 2.0 * std::sqrt(std::max(0.0, 0.25 * e * e - f * f)) / raw};
 }
 
@@ -248,9 +262,9 @@ void PssPredictor::calibrate(const SyncMessage& m) {
     std::size_t first = syncs.size() - 1;  // the first sync of the first pair to replay
     while (first > 0 && syncs[first]->stamp > calibrated_to_ && syncs.size() - first <= most)
       --first;
-    PssParams p = params_;
-    p.ensemble = 0;
-    PssPredictor replay(world_, planner_, p);
+    PssPredictor replay(world_, planner_, params_);
+    replay.replaying_ = true;
+    replay.build_ensemble();
     for (std::size_t i = 0; i + 1 < syncs.size(); ++i) {
       if (i < first) {
         replay.learn(*syncs[i]);
@@ -264,15 +278,15 @@ void PssPredictor::calibrate(const SyncMessage& m) {
   calibrated_to_ = m.stamp;
 
   // all pairs alike: the factor that puts the coverage's share of the errors within 2 raw
-  // spreads, shrunk towards 1 (geometrically) while there are few
+  // spreads, drawn towards 1 (geometrically) while there are few
   pooled_scale_ = 1.0;
   if (calibration_.empty()) return;
   std::vector<double> errors;
   for (const CalibrationPair& c : calibration_) errors.push_back(c.error);
   const double n = static_cast<double>(errors.size());
-  const double k =
-      std::clamp(0.5 * percentile(std::move(errors), params_.calibration_coverage), 0.1, 10.0);
-  pooled_scale_ = std::exp(n / (n + params_.calibration_prior) * std::log(k));
+  const double k = std::clamp(0.5 * percentile(std::move(errors), params_.calibration_coverage),
+                              kLeastScale, kMostScale);
+  pooled_scale_ = std::exp(std::min(1.0, n / params_.calibration_prior) * std::log(k));
 }
 
 double PssPredictor::spread_scale(double h) const {
@@ -303,10 +317,10 @@ double PssPredictor::spread_scale(double h) const {
       break;
     }
   }
-  // those pairs' factor, shrunk towards the pooled one by their effective number
+  // those pairs' factor, drawn towards the pooled one while their effective number is small
   const double n = sum * sum / sum2;
-  const double k = std::clamp(0.5 * q, 0.1, 10.0);
-  const double a = n / (n + params_.calibration_prior);
+  const double k = std::clamp(0.5 * q, kLeastScale, kMostScale);
+  const double a = std::min(1.0, n / params_.calibration_prior);
   const double scale = std::exp(a * std::log(k) + (1.0 - a) * std::log(pooled_scale_));
   // longer after a sync than any pair was apart, errors may grow faster than the pairs showed:
   // no narrower than the raw spread there
@@ -340,15 +354,8 @@ PredictedState PssPredictor::predict(double t) {
   PredictedState s = RolloutPredictor::predict(t);
   if (!spread_) return s;
   // the members' scatter about this prediction, and what the route cannot know: how far along
-  double scatter = 0.0;
-  for (auto& member : ensemble_) {
-    const PredictedState q = member->predict(t);
-    scatter += (q.pose.x - s.pose.x) * (q.pose.x - s.pose.x) +
-               (q.pose.y - s.pose.y) * (q.pose.y - s.pose.y);
-  }
-  if (!ensemble_.empty()) scatter /= static_cast<double>(ensemble_.size());
   const double h = std::max(0.0, s.since_sync);
-  const double f = floor_spread(), m = spread_scale(h) * raw_spread(h, scatter);
+  const double f = floor_spread(), m = spread_scale(h) * raw_spread(h, scatter_about(t, s.pose));
   s.spread = std::sqrt(f * f + m * m);
   return s;
 }

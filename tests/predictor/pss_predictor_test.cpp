@@ -308,5 +308,82 @@ TEST(PssPredictor, TheSpreadGrowsWithTheGapAndCostsNothingWhenNotAsked) {
   EXPECT_GT(last, 0.1);  // a robot that stops and goes: metres of doubt after 12 s
 }
 
+// A robot that drives up a long hall as PSS would, each sync where the previous sync's rollout
+// puts it 6 s on, but off the hall's middle line by a seeded normal error of `sigma` metres (a
+// sideways error the travelled distance does not show): `errors` gets the prediction's error at
+// each sync.
+std::vector<SyncMessage> displaced_drive(const World& world, const ValueIterationPlanner& planner,
+                                         double sigma, std::vector<double>& errors) {
+  PssPredictor gen(world, planner);
+  Rng rng(23);
+  std::vector<SyncMessage> out{sync_at(0.0, {2.0, 3.0, 0.0}, 0.3, 0.0)};
+  for (int i = 1; i < 60; ++i) {
+    gen.sync(out.back());
+    const double t = 6.0 * i;
+    const PredictedState p = gen.predict(t);
+    const double y = 3.0 + sigma * rng.normal();
+    errors.push_back(std::abs(p.pose.y - y));
+    out.push_back(sync_at(t, {p.pose.x, y, 0.0}, 0.3, 0.0));
+  }
+  return out;
+}
+
+TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
+  const auto world = test::box_room(140.0f, 6.0f);
+  const ValueIterationPlanner planner(*world);
+  std::vector<double> spreads;
+  for (double sigma : {0.5, 0.1}) {
+    std::vector<double> errors;
+    const auto stream = displaced_drive(*world, planner, sigma, errors);
+    PssPredictor p(*world, planner);
+    p.enable_spread(true);
+    for (const auto& m : stream) p.sync(m);
+    const std::size_t pairs = p.params().calibration_pairs;
+    ASSERT_EQ(p.calibration().size(), pairs);
+    const double spread = *p.predict(stream.back().stamp + 6.0).spread;
+    spreads.push_back(spread);
+    // the share of the last pairs' errors within 2 spreads: calibration_coverage (0.92), less
+    // what the quantile of 48 samples allows (the raw spread it scales moves along the stream,
+    // as the travel residual is learned)
+    std::size_t within = 0;
+    for (std::size_t i = errors.size() - pairs; i < errors.size(); ++i)
+      within += errors[i] <= 2.0 * spread;
+    const double share = static_cast<double>(within) / static_cast<double>(pairs);
+    EXPECT_GE(share, 0.8) << sigma;
+    // the raw spread knows nothing of sideways errors: without the calibration, far too narrow
+    EXPECT_GT(p.spread_scale(6.0), 3.0) << sigma;
+  }
+  // errors 5 times smaller, spread about 5 times smaller: the quantile of 48 samples of each
+  // and the floor (0.02 m in quadrature) keep it from being exactly 5
+  EXPECT_GT(spreads[0] / spreads[1], 3.5);
+  EXPECT_LT(spreads[0] / spreads[1], 6.5);
+}
+
+TEST(PssPredictor, TheSpreadIsTheSameWhenAskedForLateOrAfterCatchingUp) {
+  const auto world = test::box_room(8.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  const auto stream = shuttle(200);
+  PssPredictor early(*world, planner), late(*world, planner), caught_up(*world, planner);
+  early.enable_spread(true);
+  caught_up.enable_spread(true);
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    early.sync(stream[i]);
+    if (i == 150) late.enable_spread(true);
+    late.sync(stream[i]);
+    // syncs 120 to 139 only learned, as a server catching up does
+    if (i >= 120 && i < 140)
+      caught_up.learn(stream[i]);
+    else
+      caught_up.sync(stream[i]);
+  }
+  ASSERT_FALSE(early.calibration().empty());
+  for (double dt : {0.5, 3.0, 6.0, 20.0}) {
+    const double t = stream.back().stamp + dt;
+    const double a = *early.predict(t).spread;
+    EXPECT_EQ(*late.predict(t).spread, a) << dt;
+    EXPECT_EQ(*caught_up.predict(t).spread, a) << dt;
+  }
+}
+
 }  // namespace
 }  // namespace pss

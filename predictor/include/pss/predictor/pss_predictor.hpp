@@ -33,16 +33,16 @@
 // travelled distance between consecutive syncs against the speed model, for syncs that stand
 // and that drive apart. Together they give the raw 1-sigma radius sqrt(ensemble variance + that
 // residual) of the motion; the spread is it, scaled, with the localisation's jitter in
-// quadrature. The scale is what the stream shows of this predictor's own
-// errors: on each sync, where the rollout from the previous one put the robot at this sync's
-// stamp against where it is, over the raw spread there, for the last `calibration_pairs` pairs;
-// the scale puts `calibration_coverage` of those errors within 2 spreads, those of pairs about as
-// far apart as the time asked for weighing most (a robot's errors do not grow alike at every
-// gap), shrunk towards all pairs' scale, and that towards 1, while there are few; longer after a
-// sync than any pair was apart, the spread is not narrowed below the raw one. Pairs the
-// predictor did not roll out itself (learned only, or before the spread was asked for) are replayed
-// from the learning window when the spread is next needed, so that the scale, too, is the same
-// however the syncs arrived.
+// quadrature. The scale is what the stream shows of this predictor's own errors: on each sync,
+// where the rollout from the previous one put the robot at this sync's stamp against where it
+// is, over the raw spread there (its ensemble's too), for the last `calibration_pairs` pairs. It
+// puts `calibration_coverage` of those errors within 2 spreads, the pairs about as far apart as the
+// time asked for weighing most (a robot's errors do not grow alike at every gap); it is drawn
+// towards all pairs' scale, and that towards 1, while there are fewer than `calibration_prior`
+// pairs; longer after a sync than any pair was apart, the spread is not narrowed below the raw
+// one. Pairs the predictor did not roll out itself (learned only, or before the spread was
+// asked for) are replayed from the learning window when the spread is next needed, so that the
+// scale, too, is the same however the syncs arrived.
 //
 // The rollout is on a fixed grid of steps from the sync (RolloutPredictor): forward queries
 // continue it, an earlier query restarts it, and the same syncs and time give the same state.
@@ -96,7 +96,7 @@ struct PssParams {
   // the spread's own calibration: the prediction's errors at the last pairs of syncs scale it
   std::size_t calibration_pairs = 48;  // the most recent pairs of consecutive syncs
   double calibration_coverage = 0.92;  // of their errors within 2 spreads
-  double calibration_prior = 8.0;      // pairs' worth of weight on the unscaled spread
+  double calibration_prior = 8.0;      // pairs needed before the calibration counts in full
   double calibration_width = 0.35;     // of ln(gap): the pairs of gaps like the one asked for
 };
 
@@ -190,6 +190,8 @@ class PssPredictor : public RolloutPredictor {
   // the least spread (the localisation's jitter), and the raw spread of the motion `h` seconds
   // after the sync, given the ensemble's scatter (m^2), which the calibration scales
   double floor_spread() const;
+  // the members' mean squared distance from `pose` at t (m^2)
+  double scatter_about(double t, const Pose2& pose);
   double raw_spread(double h, double scatter) const;
   // the error of this rollout at `next`'s stamp over the raw spread there (main rollout only);
   // none for a pair too far apart in time to tell
@@ -214,6 +216,7 @@ class PssPredictor : public RolloutPredictor {
   std::deque<CalibrationPair> calibration_;
   double calibrated_to_ = -std::numeric_limits<double>::infinity();
   bool rolled_from_newest_ = false;
+  bool replaying_ = false;     // a replay of the calibration's pairs, not calibrated itself
   double pooled_scale_ = 1.0;  // all pairs alike, shrunk towards 1
   // the rollout's state besides the robot's
   Rng rng_{0};
