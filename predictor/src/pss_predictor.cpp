@@ -276,7 +276,17 @@ void PssPredictor::calibrate(const SyncMessage& m) {
   }
   while (calibration_.size() > most) calibration_.pop_front();
   calibrated_to_ = m.stamp;
+  update_pooled_scale();
+}
 
+void PssPredictor::restore_calibration(CalibrationState state) {
+  calibration_ = std::move(state.pairs);
+  while (calibration_.size() > params_.calibration_pairs) calibration_.pop_front();
+  calibrated_to_ = state.to;
+  update_pooled_scale();
+}
+
+void PssPredictor::update_pooled_scale() {
   // all pairs alike: the factor that puts the coverage's share of the errors within 2 raw
   // spreads, drawn towards 1 (geometrically) while there are few
   pooled_scale_ = 1.0;

@@ -10,6 +10,7 @@
 
 #include "format.hpp"
 #include "pss/predictor/planner.hpp"
+#include "pss/predictor/pss_predictor.hpp"
 #include "pss/predictor/world.hpp"
 #include "pss/server/metrics.hpp"
 
@@ -71,6 +72,15 @@ struct Service::Session {
   std::mutex predictor_mutex;
   std::unique_ptr<Predictor> pss, extrapolation;
   std::uint64_t pss_seen = 0, extrapolation_seen = 0;  // the `accepted` count each has taken
+  // what an evicted PSS predictor's spread had learned, for the one rebuilt after it
+  std::optional<PssPredictor::CalibrationState> pss_calibration;
+
+  // drops the PSS predictor, keeping what it learned beyond the syncs
+  void evict_pss() {
+    if (const auto* p = dynamic_cast<const PssPredictor*>(pss.get()))
+      pss_calibration = p->calibration_state();
+    pss.reset();
+  }
 
   void apply(const SyncMessage& m, std::size_t window, std::size_t memory_history) {
     newest = m;
@@ -302,7 +312,12 @@ Prediction Service::predict(std::string_view robot, std::optional<double> t, boo
 
   // catch up and roll out, under the predictor lock only
   if (want_pss) {
-    if (rebuild_pss) s->pss = make_predictor("pss", world_, planner_);
+    if (rebuild_pss) {
+      s->pss = make_predictor("pss", world_, planner_);
+      if (auto* rebuilt = dynamic_cast<PssPredictor*>(s->pss.get()); rebuilt && s->pss_calibration)
+        rebuilt->restore_calibration(std::move(*s->pss_calibration));
+      s->pss_calibration.reset();
+    }
     s->pss->enable_spread(want_spread);
     feed(*s->pss, pss_feed);
     s->pss_seen = p.generation;
@@ -332,7 +347,7 @@ void Service::keep_live(const SessionPtr& s) {
   // is in use) until it is evicted again or goes idle
   for (const SessionPtr& e : evicted) {
     const std::unique_lock lock(e->predictor_mutex, std::try_to_lock);
-    if (lock.owns_lock()) e->pss.reset();
+    if (lock.owns_lock()) e->evict_pss();
   }
 }
 
@@ -355,6 +370,7 @@ std::size_t Service::evict_idle() {
         s->pss || s->extrapolation || s->recent_loaded || !s->recent.empty() || !s->history.empty();
     if (!holds || SteadyClock::now() - s->last_used < idle) continue;
     s->pss.reset();
+    s->pss_calibration.reset();
     s->extrapolation.reset();
     std::deque<SyncMessage>().swap(s->recent);
     std::deque<SyncMessage>().swap(s->history);

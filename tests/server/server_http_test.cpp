@@ -18,6 +18,7 @@
 #include "gtest/gtest.h"
 #include "office_fixture.hpp"
 #include "pss/predictor/planner.hpp"
+#include "pss/predictor/pss_predictor.hpp"
 #include "pss/predictor/world.hpp"
 #include "pss/server/http_server.hpp"
 #include "pss/server/metrics.hpp"
@@ -298,6 +299,34 @@ TEST_F(ServerTest, EvictedPredictorsAnswerTheSame) {
   for (const char* field : {"x", "y", "theta", "v", "omega"})
     EXPECT_EQ(again[field].get<double>(), first[field].get<double>()) << field;  // bit for bit
   EXPECT_GT(first["x"].get<double>(), 3.0 + 0.01 * ((n - 1) % 200));             // it drove on
+}
+
+// The same with the spread: the rebuilt predictor takes over what the evicted one's calibration
+// learned, so it plans once, as without the spread, and answers the same spread bit for bit.
+TEST_F(ServerTest, EvictedPredictorsKeepTheSpreadsCalibration) {
+  ServiceOptions options;
+  options.live_predictors = 1;
+  start(options);
+  const int n = 120;
+  const auto a = long_stream(10.0, 3.0, n), b = long_stream(10.0, 6.0, 3);
+  for (int i = 0; i < n; ++i) {
+    ASSERT_EQ(post_sync("a", a[static_cast<std::size_t>(i)])->status, 200);
+    get_json("/api/v1/robots/a/state?spread=1&t=" + std::to_string(10.0 + 0.5 * i + 0.25));
+  }
+  for (const auto& body : b) ASSERT_EQ(post_sync("b", body)->status, 200);
+  const double t = 10.0 + 0.5 * (n - 1) + 7.5;
+  const std::string query = "/api/v1/robots/a/state?spread=1&t=" + std::to_string(t);
+  const auto first = get_json(query);
+  get_json("/api/v1/robots/b/state?t=" + std::to_string(t));  // evicts a's predictor
+  const auto before = planner_->cache_stats();
+  const auto again = get_json(query);
+  const auto after = planner_->cache_stats();
+  // the newest sync's plan looked up by the predictor and each member of its ensemble, and no
+  // pair replayed (that would be 9 more for each)
+  const auto members = static_cast<std::size_t>(PssParams{}.ensemble);
+  EXPECT_EQ(after.hits + after.misses, before.hits + before.misses + 1 + members);
+  for (const char* field : {"x", "y", "spread"})
+    EXPECT_EQ(again[field].get<double>(), first[field].get<double>()) << field;
 }
 
 // A robot whose viewers fell behind by more syncs than the window is rebuilt from the window,

@@ -170,6 +170,14 @@ class PssPredictor : public RolloutPredictor {
   };
   const std::deque<CalibrationPair>& calibration() const { return calibration_; }
   double spread_scale(double h) const;
+  // The calibration, to hand to a predictor rebuilt from the same stream (an evicted robot's):
+  // it then replays only the pairs after `to`, which it would otherwise replay all of.
+  struct CalibrationState {
+    std::deque<CalibrationPair> pairs;
+    double to = -std::numeric_limits<double>::infinity();  // the newest stamp the pairs cover
+  };
+  CalibrationState calibration_state() const { return {calibration_, calibrated_to_}; }
+  void restore_calibration(CalibrationState state);
   // the planner's latest intermediate target (world frame), the last decision, and whether
   // the simulated robot has reached its goal
   const std::optional<Eigen::Vector2d>& target() const { return target_; }
@@ -198,6 +206,7 @@ class PssPredictor : public RolloutPredictor {
   std::optional<CalibrationPair> calibration_error(const SyncMessage& next);
   // brings the calibration up to the pair ending with `m`, before `m` is synced
   void calibrate(const SyncMessage& m);
+  void update_pooled_scale();
 
   const World& world_;
   const ValueIterationPlanner& planner_;
