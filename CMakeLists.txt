@@ -45,6 +45,12 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+# many replicas: the syncs through NATS JetStream (Debian's C client)
+pkg_check_modules(NATS IMPORTED_TARGET libnats)
+if(NOT NATS_FOUND)
+  message(FATAL_ERROR "libnats not found (pss serve --nats needs it): run scripts/setup.sh or "
+                      "apt-get install libnats-dev")
+endif()
 # the bridges (bridge/): MQTT for VDA 5050 fleets
 pkg_check_modules(MOSQUITTO IMPORTED_TARGET libmosquitto)
 if(NOT MOSQUITTO_FOUND)

@@ -18,6 +18,9 @@ packages=(
   # for the tests) and rosbags
   libmosquitto-dev mosquitto mosquitto-clients
   libroscpp-dev libgeometry-msgs-dev libnav-msgs-dev libsensor-msgs-dev librosbag-storage-dev ros-core
+  # many replicas: NATS JetStream (the server for the tests and deploy/local-cluster.sh, the C
+  # client) and nginx in front of the replicas (each test and the cluster script start their own)
+  nats-server libnats-dev nginx
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3
   # fuzzing (scripts/fuzz.sh): clang, its libFuzzer and sanitizer runtimes, llvm-symbolizer
@@ -39,5 +42,19 @@ echo "setup: installing ${missing[*]}" >&2
 sudo=""
 if [[ $(id -u) -ne 0 ]]; then sudo="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
+# no daemon is started by the install (nginx and nats-server would take ports 80 and 4222 as
+# system services): Debian's maintainer scripts ask policy-rc.d, which says no while it is ours
+policy=/usr/sbin/policy-rc.d
+if [[ ! -e $policy ]]; then
+  printf '#!/bin/sh\nexit 101\n' | $sudo tee "$policy" >/dev/null
+  $sudo chmod 755 "$policy"
+  trap '$sudo rm -f "$policy"' EXIT
+fi
 $sudo apt-get update -q
 $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+# and none starts at the next boot either
+if [[ -d /run/systemd/system ]]; then
+  for unit in nginx nats-server; do
+    if [[ " ${missing[*]} " == *" $unit "* ]]; then $sudo systemctl disable --now "$unit" || true; fi
+  done
+fi

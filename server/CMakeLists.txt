@@ -9,17 +9,20 @@ add_custom_command(
   DEPENDS ${pss_web_files} ${CMAKE_CURRENT_SOURCE_DIR}/web/embed_web.cmake
   COMMENT "Embedding the browser viewer"
   VERBATIM)
-# pss_service: robot sessions, sync logs, query parameters, metrics, UDP intake (no GL, no HTTP)
+# pss_service: robot sessions, sync logs, the sync bus (NATS JetStream), query parameters,
+# metrics, UDP intake (no GL, no HTTP)
 add_library(pss_service STATIC
   src/metrics.cpp
   src/query.cpp
   src/service.cpp
+  src/sync_bus.cpp
   src/sync_store.cpp
   src/udp_intake.cpp
 )
 add_library(pss::service ALIAS pss_service)
 target_include_directories(pss_service PUBLIC include PRIVATE src)
-target_link_libraries(pss_service PUBLIC pss::predictor Threads::Threads pss_options)
+target_link_libraries(pss_service PUBLIC pss::predictor Threads::Threads pss_options
+                                   PRIVATE PkgConfig::NATS)
 
 add_library(pss_server STATIC
   src/connections.cpp

@@ -145,14 +145,21 @@ void FrameRoutes::frame(const std::string& robot, const httplib::Request& req,
       service_.predict(robot, q.t, q.pss(), q.extrapolation(), options_.frame_quantum);
   if (pool_ == nullptr) throw ServiceError(503, "rendering is off in this server");
 
-  // the same prediction, view and format: the same ETag (and a 304 for a client that has it)
-  const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" +
-                          format_exact(p.sync.stamp) + "|" + format_exact(p.t) + "|" +
-                          q.key(format);
+  // the same prediction, view and format: the same ETag (and a 304 for a client that has it). The
+  // ETag names the newest sync by its stamp, not by this server's count of syncs, so every
+  // replica of a cluster gives a frame the same one (a robot's stamps increase in the stream)
+  const std::string view = format_exact(p.sync.stamp) + "|" + format_exact(p.t) + "|" +
+                           q.key(format);
+  const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" + view;
   char etag[32];
-  std::snprintf(etag, sizeof etag, "\"%016zx\"", std::hash<std::string>{}(key));
+  std::snprintf(etag, sizeof etag, "\"%016zx\"", std::hash<std::string>{}(p.robot + "|" + view));
   res.set_header("ETag", etag);
-  res.set_header("Cache-Control", "no-cache");
+  // an explicit t is the same picture for everyone until the robot's next sync: shared caches
+  // may serve it for a while; "now" moves on with the clock
+  if (q.t && options_.frame_max_age > 0)
+    res.set_header("Cache-Control", "public, max-age=" + std::to_string(options_.frame_max_age));
+  else
+    res.set_header("Cache-Control", "no-cache");
   res.set_header("X-PSS-Time", format_exact(p.t));
   if (req.get_header_value("If-None-Match") == etag) {
     res.status = 304;

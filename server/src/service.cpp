@@ -12,12 +12,16 @@
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/world.hpp"
 #include "pss/server/metrics.hpp"
+#include "pss/server/sync_bus.hpp"
 
 namespace pss {
 
 namespace {
 
 using SteadyClock = std::chrono::steady_clock;
+
+// publishes of one sync that may find another replica's newer one in the stream first
+constexpr int kPublishAttempts = 8;
 
 // compares without leaking where the first difference is
 bool same_token(std::string_view a, std::string_view b) {
@@ -66,6 +70,11 @@ struct Service::Session {
   std::uint64_t accepted = 0, older = 0, duplicate = 0;
   SteadyClock::time_point last_used = SteadyClock::now();
   bool removed = false;  // forgotten (no data dir): a sync must find or make another session
+  std::uint64_t seq = 0;  // with a bus: the stream sequence of `newest` (0: none)
+
+  // with a bus: this replica publishes the robot's syncs one at a time (taken before the state
+  // lock, never held by deliveries)
+  std::mutex publish_mutex;
 
   // the predictor lock: held while they roll out
   std::mutex predictor_mutex;
@@ -77,6 +86,16 @@ struct Service::Session {
     ++accepted;
     push_bounded(recent, m, window);
     if (memory_history > 0) push_bounded(history, m, memory_history);
+  }
+
+  // a message of the stream, in stream order: applied when it is newer than `newest`; false
+  // when it was seen already (this replica's own, delivered back) or is older
+  bool take(const StoredSync& stored, std::size_t window) {
+    if (stored.seq <= seq) return false;
+    seq = stored.seq;
+    if (newest && stored.message.stamp <= newest->stamp) return false;
+    apply(stored.message, window, 0);
+    return true;
   }
 };
 
@@ -90,6 +109,11 @@ Service::Service(const World& world, const ValueIterationPlanner& planner, Servi
     };
   }
   window_ = std::max<std::size_t>(1, make_predictor("pss", world_, planner_)->learning_window());
+  if (options_.bus) {
+    if (!options_.data_dir.empty())
+      throw Error("--data-dir: not used with --nats (the stream is the store)");
+    options_.memory_history = 0;  // the stream answers syncs?from=&to=
+  }
   if (!options_.data_dir.empty()) {
     options_.memory_history = 0;  // the log on disk answers syncs?from=&to=
     store_ = std::make_unique<SyncStore>(options_.data_dir / "robots", options_.log_max_bytes);
@@ -99,10 +123,12 @@ Service::Service(const World& world, const ValueIterationPlanner& planner, Servi
                      [this] { return static_cast<double>(robot_ids().size()); });
   metrics_.set_gauge("pss_robots_in_memory", "Robots whose syncs and predictors are in memory.",
                      [this] { return static_cast<double>(robots_in_memory()); });
+  if (options_.bus) options_.bus->start([this](const StoredSync& stored) { receive(stored); });
   if (options_.idle_evict > 0.0) evict_thread_ = std::thread([this] { run_evictions(); });
 }
 
 Service::~Service() {
+  if (options_.bus) options_.bus->stop();
   {
     const std::lock_guard lock(evict_mutex_);
     stopping_ = true;
@@ -132,10 +158,35 @@ void Service::reload() {
   }
 }
 
+void Service::receive(const StoredSync& stored) {
+  try {
+    const SessionPtr s = session_for_sync(stored.message.robot);
+    const std::lock_guard lock(s->mutex);
+    if (s->take(stored, window_)) {
+      s->last_used = SteadyClock::now();
+      metrics_.add_counter("pss_stream_syncs_applied_total",
+                           "Syncs taken from the stream that this replica did not publish.");
+    }
+  } catch (const ServiceError&) {
+    // one robot more than --max-robots: this replica does not answer for it
+    metrics_.add_counter("pss_stream_syncs_dropped_total",
+                         "Syncs of the stream passed over (more robots than --max-robots).");
+  }
+}
+
 void Service::load_recent(Session& s) {
   // read outside the state lock (syncs go on meanwhile), then merged with those since
   std::vector<SyncMessage> tail;
+  bool loaded = true;
   if (store_) tail = store_->tail(s.id, window_, now() + options_.max_future);
+  if (options_.bus) {
+    try {
+      tail = options_.bus->tail(s.id, window_, now() + options_.max_future);
+      s.pss.reset();  // one made from memory alone meanwhile learnt from fewer syncs
+    } catch (const ServiceError&) {
+      loaded = false;  // the stream unreachable: predicted from memory until it is back
+    }
+  }
   const std::lock_guard lock(s.mutex);
   if (s.recent_loaded) return;
   std::deque<SyncMessage> merged;
@@ -150,7 +201,7 @@ void Service::load_recent(Session& s) {
     merged.push_back(*s.newest);
   while (merged.size() > window_) merged.pop_front();
   s.recent = std::move(merged);
-  s.recent_loaded = true;
+  s.recent_loaded = loaded;
 }
 
 SyncMessage Service::validate(std::string_view body) const {
@@ -197,7 +248,10 @@ Service::SessionPtr Service::session_for_sync(const std::string& id) {
   if (const auto it = sessions_.find(id); it != sessions_.end()) return it->second;
   if (sessions_.size() >= options_.max_robots)
     throw ServiceError(503, "too many robots (" + std::to_string(options_.max_robots) + ")");
-  return sessions_.emplace(id, std::make_shared<Session>(id)).first->second;
+  auto session = std::make_shared<Session>(id);
+  // with a bus the robot may have older syncs in the stream: read on the first prediction
+  if (options_.bus) session->recent_loaded = false;
+  return sessions_.emplace(id, std::move(session)).first->second;
 }
 
 SyncResult Service::submit_sync(std::string_view robot, std::string_view body,
@@ -223,7 +277,8 @@ SyncResult Service::submit_sync(std::string_view robot, std::string_view body,
                                   format_exact(options_.max_future) +
                                   " s ahead of the server's clock (" + format_exact(clock) + ")");
 
-    // the newest wins; an accepted one is logged before the reply
+    // the newest wins; an accepted one is logged (or stored in the stream) before the reply
+    if (options_.bus) return publish(session_for_sync(m.robot), m, transport);
     for (;;) {
       const SessionPtr s = session_for_sync(m.robot);
       const std::lock_guard lock(s->mutex);
@@ -251,6 +306,42 @@ SyncResult Service::submit_sync(std::string_view robot, std::string_view body,
     if (e.status() != 503) metrics_.count_sync(transport, SyncOutcome::refused);
     throw;
   }
+}
+
+SyncResult Service::publish(const SessionPtr& s, const SyncMessage& m, std::string_view transport) {
+  // no state lock across the round trip: viewers and deliveries go on meanwhile
+  const std::lock_guard publishing(s->publish_mutex);
+  for (int attempt = 0; attempt < kPublishAttempts; ++attempt) {
+    SyncResult result;
+    result.message = m;
+    std::uint64_t expected = 0;
+    {
+      const std::lock_guard lock(s->mutex);
+      s->last_used = SteadyClock::now();
+      if (s->newest && m.stamp <= s->newest->stamp) {
+        const bool duplicate = m.stamp == s->newest->stamp;
+        ++(duplicate ? s->duplicate : s->older);
+        result.reason = duplicate ? "duplicate" : "older";
+        result.newest_stamp = s->newest->stamp;
+        metrics_.count_sync(transport, SyncOutcome::stale);
+        return result;
+      }
+      expected = s->seq;
+    }
+    // stored when the stream's newest of the robot is the one this replica has; else that one is
+    // taken and the message compared with it again
+    const Published p = options_.bus->publish(s->id, to_json(m).dump(), expected);
+    const std::lock_guard lock(s->mutex);
+    s->take(p.newest, window_);
+    if (p.stored) {
+      result.accepted = true;
+      result.reason = "accepted";
+      result.newest_stamp = s->newest ? s->newest->stamp : m.stamp;
+      metrics_.count_sync(transport, SyncOutcome::accepted);
+      return result;
+    }
+  }
+  throw ServiceError(503, "robot '" + s->id + "': other replicas kept storing newer syncs");
 }
 
 Prediction Service::predict(std::string_view robot, std::optional<double> t, bool want_pss,
@@ -360,7 +451,7 @@ std::size_t Service::evict_idle() {
     std::deque<SyncMessage>().swap(s->history);
     s->recent_loaded = false;
     ++evicted;
-    if (!store_) forget.push_back(s->id);  // nothing to come back from
+    if (!store_ && !options_.bus) forget.push_back(s->id);  // nothing to come back from
   }
   // without a data directory an idle robot is forgotten
   if (!forget.empty()) {
@@ -448,8 +539,9 @@ std::unique_ptr<SyncSlice> Service::syncs(std::string_view robot, std::optional<
     throw ServiceError(400, "from: " + format_exact(*from) + " is after to: " + format_exact(*to));
   const SessionPtr s = find(robot);
   if (s == nullptr) throw ServiceError(404, "no robot '" + std::string(robot) + "'");
-  // from the log, read as it is sent; no lock is held
+  // from the log, read as it is sent, or from the stream; no lock is held
   if (store_) return store_->slice(s->id, from, to, limit);
+  if (options_.bus) return options_.bus->slice(s->id, from, to, limit);
   // from memory: copied out under the lock, written out after
   std::vector<SyncMessage> taken;
   std::optional<double> next_from;

@@ -23,6 +23,7 @@
 #include "pss/server/metrics.hpp"
 #include "pss/server/render_pool.hpp"
 #include "pss/server/service.hpp"
+#include "pss/server/sync_bus.hpp"
 #include "pss/server/udp_intake.hpp"
 
 namespace pss::cli {
@@ -53,11 +54,21 @@ int run_serve(int argc, char** argv) {
       {"sync-token", "TOKEN",
        "every sync must carry this token (default: $PSS_SYNC_TOKEN; none when unset)"},
       {"data-dir", "D", "append every accepted sync to D/robots/ID.jsonl; reload them on start"},
+      {"nats", "URL[,URL..]",
+       "many replicas: syncs through the NATS JetStream stream PSS_SYNCS (the store; no --data-dir)"},
+      {"nats-keep", "N",
+       "syncs per robot the stream keeps, when this server creates it (default 10000)"},
+      {"nats-replicas", "N",
+       "copies of the stream in a JetStream cluster, when this server creates it (default 1)"},
+      {"nats-timeout", "S",
+       "a sync not acknowledged by JetStream within S seconds answers 503 (default 2)"},
       {"clock-offset", "S", "robot time = server Unix time + S seconds (default 0)"},
       {"gl", "osmesa|egl", "OpenGL backend of the render workers (default: $PSS_GL, else osmesa)"},
       {"render-threads", "N", "render workers, each with its own GL context (default 2)"},
       {"render-queue", "N", "frame requests that may wait for a worker (default 32)"},
       {"frame-cache-mib", "MIB", "memory for cached PNG frames (default 32)"},
+      {"frame-max-age", "S",
+       "frames with an explicit t: Cache-Control max-age for shared caches (default 1; 0: none)"},
       {"allow-anonymous-sync", "",
        "let --bind name an address other machines reach without a --sync-token"},
       {"max-robots", "N", "robots known at most (default 1000)"},
@@ -84,7 +95,8 @@ int run_serve(int argc, char** argv) {
     std::cout << usage(
         "serve",
         "--world W [--port 8080] [--bind 127.0.0.1] [--udp-port N] [--sync-token TOKEN] "
-        "[--allow-anonymous-sync] [--data-dir D] [--log-max-mib 64] [--idle-evict 600] "
+        "[--allow-anonymous-sync] [--data-dir D | --nats URL[,URL..] [--nats-keep 10000] "
+        "[--nats-replicas 1] [--nats-timeout 2]] [--log-max-mib 64] [--idle-evict 600] "
         "[--max-future 60] [--max-connections 256] [--read-timeout 10] [--planner-cache-mib 64] "
         "[--clock-offset S] [--gl osmesa|egl] [--render-threads 2] [--max-streams 32] [--demo]",
         "Runs the PSS service: robots push sync messages (POST /api/v1/robots/ID/sync, or UDP);\n"
@@ -116,6 +128,15 @@ int run_serve(int argc, char** argv) {
                 "--allow-anonymous-sync to let anyone post syncs");
   service_options.clock_offset = args.number_or("clock-offset", 0.0);
   if (args.has("data-dir")) service_options.data_dir = args.string("data-dir");
+  NatsOptions nats_options;
+  if (args.has("nats")) {
+    if (args.has("data-dir"))
+      throw Error("--data-dir: not used with --nats (the stream is the store)");
+    nats_options.servers = parse_nats_servers(args.string("nats"));
+    nats_options.keep_per_robot = args.integer_or("nats-keep", 10000, 1, 1000000000);
+    nats_options.stream_replicas = static_cast<int>(args.integer_or("nats-replicas", 1, 1, 5));
+    nats_options.timeout = in_range(args, "nats-timeout", 2.0, 0.05, 60.0);
+  }
   service_options.max_robots =
       static_cast<std::size_t>(args.integer_or("max-robots", 1000, 1, 1000000));
   service_options.live_predictors =
@@ -138,6 +159,7 @@ int run_serve(int argc, char** argv) {
   render_options.queue_capacity =
       static_cast<std::size_t>(args.integer_or("render-queue", 32, 16, 100000));
   render_options.cache_mib = args.number_or("frame-cache-mib", 32.0);
+  http_options.frame_max_age = static_cast<int>(args.integer_or("frame-max-age", 1, 0, 86400));
   http_options.max_streams = static_cast<std::size_t>(args.integer_or("max-streams", 32, 0, 10000));
   // every stream holds a connection worker while it is open: keep as many again for the rest
   http_options.connections.workers =
@@ -166,6 +188,10 @@ int run_serve(int argc, char** argv) {
                                                               .string()),
                            *world);
   Metrics metrics;
+  // the stream first: the service starts with every robot's newest sync from it
+  std::unique_ptr<SyncBus> bus;
+  if (!nats_options.servers.empty()) bus = connect_nats(nats_options);
+  service_options.bus = bus.get();
   Service service(*world, planner, service_options, metrics);
   RenderPool pool(*world, render_options, metrics);
   HttpServer http(service, metrics, &pool, http_options);
@@ -179,7 +205,10 @@ int run_serve(int argc, char** argv) {
   std::cout << "pss serve: " << world->name() << " on http://" << bind << ":" << bound << "/"
             << (udp ? " (UDP syncs on port " + std::to_string(udp->port()) + ")" : "")
             << (service.requires_token() ? ", syncs need the token" : "") << ", "
-            << service.robot_ids().size() << " robots reloaded" << std::endl;
+            << service.robot_ids().size()
+            << (bus ? " robots from the stream PSS_SYNCS at " + args.string("nats")
+                    : std::string(" robots reloaded"))
+            << std::endl;
 
   const timespec trim_period{5, 0};
   while (sigtimedwait(&stop_signals, nullptr, &trim_period) < 0) malloc_trim(0);

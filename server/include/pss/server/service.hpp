@@ -20,10 +20,16 @@
 // accepted message is appended to the robot's log (SyncStore) before the reply, and a restart
 // brings back each robot's newest message.
 //
+// With a sync bus (many replicas, sync_bus.hpp) the stream is the store instead: an accepted sync
+// is published and acknowledged before the reply (503 while the stream is unreachable; viewing
+// goes on from memory), the bus delivers every robot's newest message and then every new one
+// (those of the other replicas too), and a robot's older syncs are read back from the stream.
+//
 // Memory: only the `live_predictors` robots asked for most recently keep their PSS rollout; a
 // robot neither synced nor viewed for `idle_evict` seconds leaves memory: with a data directory
-// only its newest sync and counters stay (for the robot list and the staleness check) and the
-// rest comes back from its log on the next request; without one it is forgotten.
+// or a bus only its newest sync and counters stay (for the robot list and the staleness check)
+// and the rest comes back from its log or the stream on the next request; without either it is
+// forgotten.
 #pragma once
 
 #include <condition_variable>
@@ -49,6 +55,9 @@
 
 namespace pss {
 
+class SyncBus;
+struct StoredSync;
+
 class World;
 class ValueIterationPlanner;
 class Metrics;
@@ -65,6 +74,7 @@ struct ServiceOptions {
   double limit_factor = 10.0;         // |v|, |omega|, accelerations above this x the robot's
   std::size_t live_predictors = 16;   // robots whose PSS rollout is kept between requests
   double idle_evict = 600.0;      // s without sync or view before a robot leaves memory; 0: never
+  SyncBus* bus = nullptr;  // not owned, outlives the service; set: the stream is the store
   std::function<double()> clock;  // the server clock in seconds; default: Unix time
 };
 
@@ -90,8 +100,9 @@ struct Prediction {
 class Service {
  public:
   // `world` and `planner` must outlive the service. Reloads the data directory when given
-  // (throws pss::Error when it cannot be created or read). Starts the thread that evicts idle
-  // robots when idle_evict > 0.
+  // (throws pss::Error when it cannot be created or read), or starts the bus's deliveries (and
+  // returns once every robot's newest sync is in). Starts the thread that evicts idle robots when
+  // idle_evict > 0.
   Service(const World& world, const ValueIterationPlanner& planner, ServiceOptions options,
           Metrics& metrics);
   ~Service();
@@ -101,8 +112,8 @@ class Service {
   // Validates and applies one sync message (JSON text). `robot` is the id from the URL; empty
   // for UDP, where the message's own "robot" field names it. `token` is what the sender
   // presented. Throws ServiceError: 400 invalid id or message (or stamped too far ahead), 401
-  // token wrong or missing, 503 too many robots or the log cannot be written. Counts the outcome
-  // under `transport`.
+  // token wrong or missing, 503 too many robots or the log cannot be written (or the stream does
+  // not acknowledge it). Counts the outcome under `transport`.
   SyncResult submit_sync(std::string_view robot, std::string_view body,
                          std::optional<std::string_view> token, std::string_view transport);
 
@@ -149,6 +160,8 @@ class Service {
   SessionPtr session_for_sync(const std::string& id);
   SessionPtr find(std::string_view robot) const;
   void reload();
+  void receive(const StoredSync& stored);  // a message the bus delivers
+  SyncResult publish(const SessionPtr& s, const SyncMessage& m, std::string_view transport);
   void load_recent(Session& s);         // an evicted session's recent syncs, back from its log
   void keep_live(const SessionPtr& s);  // s was just asked for: it keeps its PSS predictor
   void run_evictions();
