@@ -21,11 +21,13 @@ pss_add_test(server_tests
     server_render_test.cpp
     server_stream_test.cpp
     stream_hub_test.cpp
+    sync_bus_test.cpp
     sync_store_test.cpp
   LIBS pss_server nlohmann_json::nlohmann_json
 )
 target_compile_definitions(server_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
-                                                 PSS_BROWSER_DIR="${PROJECT_SOURCE_DIR}/tests/browser")
+                                                 PSS_BROWSER_DIR="${PROJECT_SOURCE_DIR}/tests/browser"
+                           PSS_CLUSTER_SCRIPT="${PROJECT_SOURCE_DIR}/deploy/local-cluster.sh")
 add_dependencies(server_tests pss)
 
 # the service under hostile and heavy use: latencies, slow clients, limits, crashes (run alone)
@@ -37,6 +39,17 @@ pss_add_test(server_limits_tests SERIAL
 )
 target_compile_definitions(server_limits_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
 add_dependencies(server_limits_tests pss)
+
+# many machines: deploy/local-cluster.sh (nats-server, replicas, nginx) as a user runs it, a
+# replica killed and restarted, the stream stopped and back, memory with 1000 robots (run alone)
+pss_add_test(server_cluster_tests SERIAL
+  SOURCES
+    server_cluster_test.cpp
+  LIBS pss_server nlohmann_json::nlohmann_json
+)
+target_compile_definitions(server_cluster_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
+                           PSS_CLUSTER_SCRIPT="${PROJECT_SOURCE_DIR}/deploy/local-cluster.sh")
+add_dependencies(server_cluster_tests pss)
 
 # the service's load test against a running `pss serve` (a tool with a report, not a test)
 add_executable(pss_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/server_load.cpp)

@@ -1,0 +1,307 @@
+// The sync bus on NATS JetStream: --nats values, clear failures when nothing answers, publishes
+// in order (a stale expectation is refused and answered with the stream's newest), the robot's
+// older messages read back, deliveries (the newest of each robot, then every new one), and two
+// services over one stream answering the same numbers, one of them started late; the stream
+// gone and back. Against a nats-server of the test's own (skipped when it is not installed).
+#include "pss/server/sync_bus.hpp"
+
+#include <gtest/gtest.h>
+
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "office_fixture.hpp"
+#include "pss/server/metrics.hpp"
+#include "pss/server/service.hpp"
+#include "pss/server/service_error.hpp"
+#include "server/cluster_process.hpp"
+#include "server/run_process.hpp"
+
+namespace pss {
+namespace {
+
+std::string line(double stamp, double x = 3.0) {
+  SyncMessage m;
+  m.stamp = stamp;
+  m.pose = {x, 2.0, 0.0};
+  m.v = 0.3;
+  m.goal = Eigen::Vector2d(8.0, 4.0);
+  return to_json(m).dump();
+}
+
+std::vector<double> stamps_of(const std::vector<SyncMessage>& ms) {
+  std::vector<double> out;
+  for (const auto& m : ms) out.push_back(m.stamp);
+  return out;
+}
+
+std::filesystem::path test_dir() {
+  return test::output_dir() / "sync_bus" /
+         ::testing::UnitTest::GetInstance()->current_test_info()->name();
+}
+
+NatsOptions options_for(const test::NatsProcess& nats) {
+  NatsOptions o;
+  o.servers = {nats.url()};
+  o.keep_per_robot = 100;
+  return o;
+}
+
+// what a bus delivers, for a test to wait on
+struct Deliveries {
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::vector<StoredSync> all;
+  SyncBus::Deliver sink() {
+    return [this](const StoredSync& s) {
+      {
+        const std::lock_guard lock(mutex);
+        all.push_back(s);
+      }
+      changed.notify_all();
+    };
+  }
+  // whether `n` have come within `seconds`
+  bool wait_for(std::size_t n, double seconds) {
+    std::unique_lock lock(mutex);
+    return changed.wait_for(lock, std::chrono::duration<double>(seconds),
+                            [&] { return all.size() >= n; });
+  }
+};
+
+TEST(NatsServers, ParsesCommaListsAndNamesTheBadOne) {
+  EXPECT_EQ(parse_nats_servers("nats://127.0.0.1:4222"),
+            std::vector<std::string>{"nats://127.0.0.1:4222"});
+  EXPECT_EQ(parse_nats_servers("nats-1:4222,nats://nats-2:4223"),
+            (std::vector<std::string>{"nats://nats-1:4222", "nats://nats-2:4223"}));
+  for (const char* bad : {"", "nats://", "http://a:1", "nats://a", "nats://a:0", "nats://a:99999",
+                          "nats://a:1,", "nats://a b:1"}) {
+    try {
+      parse_nats_servers(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--nats: '"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(NatsServers, NothingListeningIsOneClearError) {
+  NatsOptions o;
+  o.servers = {"nats://127.0.0.1:" + std::to_string(test::free_port_block(1))};
+  try {
+    connect_nats(o);
+    ADD_FAILURE() << "connected to nothing";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--nats: cannot reach nats://127.0.0.1:"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(NatsServers, ServeRefusesBadNatsOptionsWithOneLine) {
+  const std::string world = "--world " + test::office_manifest().string();
+  const std::string nothing = "nats://127.0.0.1:" + std::to_string(test::free_port_block(1));
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--nats not-a-url", "--nats: 'not-a-url' is not a nats://HOST:PORT URL"},
+      {"--nats " + nothing + " --data-dir /tmp/x", "--data-dir: not used with --nats"},
+      {"--nats " + nothing + " --nats-keep 0", "--nats-keep"},
+      {"--nats " + nothing, "--nats: cannot reach " + nothing},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto r = test::run_pss("serve " + world + " --port 0 " + args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_EQ(test::line_count(r.err), 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << ": " << r.err;
+  }
+}
+
+class SyncBusTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (const auto why = test::missing_cluster_programs(false); !why.empty()) GTEST_SKIP() << why;
+    std::filesystem::remove_all(test_dir());
+    nats_ = std::make_unique<test::NatsProcess>(test_dir() / "nats");
+    ASSERT_TRUE(test::wait_for_port(nats_->port(), 1.0));
+  }
+  std::unique_ptr<test::NatsProcess> nats_;
+};
+
+TEST_F(SyncBusTest, PublishesInOrderAndAnswersAStaleExpectationWithTheNewest) {
+  const auto bus = connect_nats(options_for(*nats_));
+  const Published first = bus->publish("a", line(10.0), 0);
+  ASSERT_TRUE(first.stored);
+  EXPECT_EQ(first.newest.seq, 1u);
+  EXPECT_EQ(first.newest.message.robot, "a");
+  // another replica that has not seen it yet expects none: refused, and told of it
+  const Published stale = bus->publish("a", line(11.0), 0);
+  EXPECT_FALSE(stale.stored);
+  EXPECT_EQ(stale.newest.seq, 1u);
+  EXPECT_EQ(stale.newest.message.stamp, 10.0);
+  // with the right expectation it goes in; robots are independent
+  EXPECT_TRUE(bus->publish("a", line(11.0), 1).stored);
+  EXPECT_TRUE(bus->publish("b", line(5.0), 0).stored);
+  EXPECT_FALSE(bus->publish("a", line(12.0), 1).stored);
+  const Published third = bus->publish("a", line(12.0), 2);
+  ASSERT_TRUE(third.stored);
+  EXPECT_EQ(third.newest.seq, 4u);
+
+  // read back: the newest few, stamps bounded, slices with their continuation
+  EXPECT_EQ(stamps_of(bus->tail("a", 2)), (std::vector<double>{11.0, 12.0}));
+  EXPECT_EQ(stamps_of(bus->tail("a", 10, 11.5)), (std::vector<double>{10.0, 11.0}));
+  EXPECT_TRUE(bus->tail("nobody", 5).empty());
+  const auto slice = bus->slice("a", 10.5, std::nullopt, 1);
+  EXPECT_EQ(slice->count(), 1u);
+  ASSERT_TRUE(slice->next_from().has_value());
+  EXPECT_EQ(*slice->next_from(), 12.0);
+  std::string text;
+  ASSERT_TRUE(slice->read(0, static_cast<std::size_t>(slice->size()), text));
+  EXPECT_EQ(parse_sync(std::string_view(text.substr(0, text.find('\n')))).stamp, 11.0);
+  EXPECT_EQ(bus->slice("b", std::nullopt, std::nullopt, 10)->count(), 1u);
+}
+
+TEST_F(SyncBusTest, DeliversTheNewestOfEachRobotThenEveryNewOne) {
+  const auto writer = connect_nats(options_for(*nats_));
+  for (int k = 0; k < 3; ++k) writer->publish("a", line(10.0 + k), static_cast<std::uint64_t>(k));
+  writer->publish("b", line(7.0), 0);
+
+  // a replica that starts now: the newest of a and b, before start() returns
+  const auto reader = connect_nats(options_for(*nats_));
+  Deliveries got;
+  reader->start(got.sink());
+  {
+    const std::lock_guard lock(got.mutex);
+    ASSERT_EQ(got.all.size(), 2u);
+    std::map<std::string, double> newest;
+    for (const auto& s : got.all) newest[s.message.robot] = s.message.stamp;
+    EXPECT_EQ(newest, (std::map<std::string, double>{{"a", 12.0}, {"b", 7.0}}));
+  }
+  // then every new one, as it comes (10 s: far more than a delivery on loopback takes)
+  writer->publish("a", line(13.0), 3);
+  ASSERT_TRUE(got.wait_for(3, 10.0));
+  {
+    const std::lock_guard lock(got.mutex);
+    EXPECT_EQ(got.all.back().message.stamp, 13.0);
+    EXPECT_EQ(got.all.back().seq, 5u);
+  }
+  reader->stop();
+  writer->publish("a", line(14.0), 5);
+  // (nothing more after stop(): half a second is long enough for a delivery to show)
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const std::lock_guard lock(got.mutex);
+  EXPECT_EQ(got.all.size(), 3u);
+}
+
+class SyncBusServiceTest : public test::OfficeTest {
+ protected:
+  void SetUp() override {
+    if (const auto why = test::missing_cluster_programs(false); !why.empty()) GTEST_SKIP() << why;
+    std::filesystem::remove_all(test_dir());
+    nats_ = std::make_unique<test::NatsProcess>(test_dir() / "nats");
+  }
+  // a replica: a service over a bus of its own
+  struct Replica {
+    std::unique_ptr<SyncBus> bus;
+    Metrics metrics;
+    std::unique_ptr<Service> service;
+  };
+  std::unique_ptr<Replica> replica() {
+    auto r = std::make_unique<Replica>();
+    r->bus = connect_nats(options_for(*nats_));
+    ServiceOptions o;
+    o.bus = r->bus.get();
+    o.idle_evict = 0.0;
+    o.clock = [] { return 100.0; };
+    r->service = std::make_unique<Service>(*world_, *planner_, o, r->metrics);
+    return r;
+  }
+  static std::string sync_at(double stamp, int k) {
+    std::ostringstream s;
+    s.precision(17);
+    s << R"({"stamp": )" << stamp << R"(, "pose": {"x": )" << 3.0 + 0.05 * k
+      << R"(, "y": 2.0, "theta": 0.1}, "velocity": {"v": 0.3, "omega": 0.02}, "goal": {"x": 8.0, "y": 4.0}})";
+    return s.str();
+  }
+  std::unique_ptr<test::NatsProcess> nats_;
+};
+
+TEST_F(SyncBusServiceTest, ReplicasAnswerTheSameNumbersAndALateOneCatchesUp) {
+  auto one = replica();
+  auto two = replica();
+  // syncs to either replica, alternately; each sees the other's
+  for (int k = 0; k < 12; ++k) {
+    auto& to = (k % 2 == 0 ? one : two)->service;
+    const SyncResult r = to->submit_sync("r", sync_at(90.0 + 0.5 * k, k), std::nullopt, "http");
+    ASSERT_TRUE(r.accepted) << k;
+  }
+  // a replica that has not seen the newest yet finds it in the stream: "older", not a fork
+  const SyncResult older = one->service->submit_sync("r", sync_at(91.0, 0), std::nullopt, "http");
+  EXPECT_FALSE(older.accepted);
+  EXPECT_EQ(older.reason, "older");
+  auto three = replica();  // started late: only the newest is delivered, the rest read back
+
+  // the newest is everywhere (5 s: deliveries on loopback take milliseconds, a loaded machine
+  // may hold them up)
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (std::chrono::steady_clock::now() < deadline &&
+         one->service->predict("r", 97.0, false, true).sync.stamp != 95.5)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const auto a = one->service->predict("r", 97.0, true, true);
+  for (auto* other : {two.get(), three.get()}) {
+    const auto b = other->service->predict("r", 97.0, true, true);
+    EXPECT_EQ(b.sync.stamp, 95.5);
+    EXPECT_EQ(b.pss->pose.x, a.pss->pose.x);
+    EXPECT_EQ(b.pss->pose.y, a.pss->pose.y);
+    EXPECT_EQ(b.pss->pose.theta, a.pss->pose.theta);
+    EXPECT_EQ(b.pss->v, a.pss->v);
+    EXPECT_EQ(b.extrapolation->pose.x, a.extrapolation->pose.x);
+    const auto syncs = other->service->syncs("r", std::nullopt, std::nullopt, 100);
+    EXPECT_EQ(syncs->count(), 12u);
+  }
+}
+
+TEST_F(SyncBusServiceTest, WithoutTheStreamSyncsAre503AndViewingGoesOn) {
+  auto one = replica();
+  ASSERT_TRUE(one->service->submit_sync("r", sync_at(90.0, 0), std::nullopt, "http").accepted);
+  ASSERT_TRUE(one->service->predict("r", 92.0, true, false).pss);
+  nats_->stop();
+  // the connection's loss is seen at once (the server closes it); 5 s for a loaded machine
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  int status = 0;
+  std::string message;
+  for (int k = 1; std::chrono::steady_clock::now() < deadline; ++k) {
+    try {
+      one->service->submit_sync("r", sync_at(90.0 + k, k), std::nullopt, "http");
+    } catch (const ServiceError& e) {
+      status = e.status();
+      message = e.what();
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(status, 503);
+  EXPECT_NE(message.find("NATS JetStream"), std::string::npos) << message;
+  EXPECT_TRUE(one->service->predict("r", 93.0, true, true).pss);
+
+  // back: syncs go in again (the client reconnects every 250 ms; 20 s for a loaded machine)
+  ASSERT_TRUE(nats_->start());
+  bool accepted = false;
+  const auto back = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!accepted && std::chrono::steady_clock::now() < back) {
+    try {
+      accepted = one->service->submit_sync("r", sync_at(99.0, 9), std::nullopt, "http").accepted;
+    } catch (const ServiceError&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  EXPECT_TRUE(accepted);
+  const auto syncs = one->service->syncs("r", std::nullopt, std::nullopt, 100);
+  EXPECT_GE(syncs->count(), 2u);  // the first and the last, and any accepted before the stop
+  std::string text;
+  ASSERT_TRUE(syncs->read(0, static_cast<std::size_t>(syncs->size()), text));
+  EXPECT_NE(text.find("\"stamp\":99.0"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace pss
