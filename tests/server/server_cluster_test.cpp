@@ -84,8 +84,13 @@ std::set<double> listed_stamps(int port, const std::string& id) {
 std::map<std::string, double> newest_stamps(int port) {
   std::map<std::string, double> out;
   auto r = client(port)->Get("/api/v1/robots");
-  if (!r || r->status != 200) return out;
-  for (const auto& j : nlohmann::json::parse(r->body)["robots"])
+  if (!r || r->status != 200) {
+    ADD_FAILURE() << "GET /api/v1/robots on port " << port << ": "
+                  << (r ? std::to_string(r->status) + " " + r->body : httplib::to_string(r.error()));
+    return out;
+  }
+  const auto robots = nlohmann::json::parse(r->body);
+  for (const auto& j : robots["robots"])
     out[j["id"].get<std::string>()] = j["sync"]["stamp"].get<double>();
   return out;
 }
@@ -281,12 +286,13 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
   ASSERT_GT(nats, 0);
   ::kill(nats, SIGTERM);
   const auto down = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (test::port_free(cluster->nats_port()) == false && std::chrono::steady_clock::now() < down)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   int refused = 0;
   std::string error;
-  while (std::chrono::steady_clock::now() < down) {
-    auto r = post_sync(*c, "a", stamp0 + 100.0, 0);
+  for (int k = 0; std::chrono::steady_clock::now() < down; ++k) {
+    // (a robot of its own: one taken before the server went is acknowledged like any other)
+    const double stamp = stamp0 + 0.01 * k;
+    auto r = post_sync(*c, "probe", stamp, 0);
+    if (r && r->status == 200) acknowledged["probe"].insert(stamp);
     if (r && r->status == 503) {
       refused = r->status;
       error = nlohmann::json::parse(r->body)["error"].get<std::string>();
