@@ -148,8 +148,8 @@ void FrameRoutes::frame(const std::string& robot, const httplib::Request& req,
   // the same prediction, view and format: the same ETag (and a 304 for a client that has it). The
   // ETag names the newest sync by its stamp, not by this server's count of syncs, so every
   // replica of a cluster gives a frame the same one (a robot's stamps increase in the stream)
-  const std::string view = format_exact(p.sync.stamp) + "|" + format_exact(p.t) + "|" +
-                           q.key(format);
+  const std::string view =
+      format_exact(p.sync.stamp) + "|" + format_exact(p.t) + "|" + q.key(format);
   const std::string key = p.robot + "|" + std::to_string(p.generation) + "|" + view;
   char etag[32];
   std::snprintf(etag, sizeof etag, "\"%016zx\"", std::hash<std::string>{}(p.robot + "|" + view));

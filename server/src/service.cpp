@@ -69,7 +69,7 @@ struct Service::Session {
   std::deque<SyncMessage> history;  // without a data dir: the most recent accepted syncs
   std::uint64_t accepted = 0, older = 0, duplicate = 0;
   SteadyClock::time_point last_used = SteadyClock::now();
-  bool removed = false;  // forgotten (no data dir): a sync must find or make another session
+  bool removed = false;   // forgotten (no data dir): a sync must find or make another session
   std::uint64_t seq = 0;  // with a bus: the stream sequence of `newest` (0: none)
 
   // with a bus: this replica publishes the robot's syncs one at a time (taken before the state

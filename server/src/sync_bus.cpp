@@ -68,8 +68,7 @@ class NatsSyncBus : public SyncBus {
     natsStatus s = natsOptions_Create(&opts_);
     std::vector<const char*> urls;
     for (const auto& u : options_.servers) urls.push_back(u.c_str());
-    if (s == NATS_OK)
-      s = natsOptions_SetServers(opts_, urls.data(), static_cast<int>(urls.size()));
+    if (s == NATS_OK) s = natsOptions_SetServers(opts_, urls.data(), static_cast<int>(urls.size()));
     if (s == NATS_OK) s = natsOptions_SetTimeout(opts_, millis(options_.timeout));
     if (s == NATS_OK) s = natsOptions_SetMaxReconnect(opts_, -1);
     if (s == NATS_OK) s = natsOptions_SetReconnectWait(opts_, 250);
@@ -99,8 +98,8 @@ class NatsSyncBus : public SyncBus {
       jsStreamInfo* si = nullptr;
       jsErrCode jerr = static_cast<jsErrCode>(0);
       const natsStatus s = js_GetStreamInfo(&si, js_, kStream, nullptr, &jerr);
-      if (s != NATS_OK) throw Error("--nats: cannot read the stream " + std::string(kStream) +
-                                    ": " + nats_text(s));
+      if (s != NATS_OK)
+        throw Error("--nats: cannot read the stream " + std::string(kStream) + ": " + nats_text(s));
       last = si->State.LastSeq;
       jsStreamInfo_Destroy(si);
     }
@@ -112,8 +111,8 @@ class NatsSyncBus : public SyncBus {
     so.Config.DeliverPolicy = js_DeliverLastPerSubject;
     so.Config.Heartbeat = kHeartbeatNanos;
     jsErrCode jerr = static_cast<jsErrCode>(0);
-    const natsStatus s = js_Subscribe(&live_, js_, kSubjects, &NatsSyncBus::on_live, this,
-                                      nullptr, &so, &jerr);
+    const natsStatus s =
+        js_Subscribe(&live_, js_, kSubjects, &NatsSyncBus::on_live, this, nullptr, &so, &jerr);
     if (s != NATS_OK)
       throw Error("--nats: cannot consume the stream " + std::string(kStream) + ": " +
                   nats_text(s));
@@ -121,8 +120,10 @@ class NatsSyncBus : public SyncBus {
     natsSubscription_SetPendingLimits(live_, -1, -1);
     std::unique_lock lock(mutex_);
     if (!caught_up_.wait_for(lock, kCatchUp, [&] { return delivered_ >= last; }))
-      throw Error("--nats: the stream " + std::string(kStream) + " did not deliver its newest "
-                  "messages within " + std::to_string(kCatchUp.count()) + " s");
+      throw Error("--nats: the stream " + std::string(kStream) +
+                  " did not deliver its newest "
+                  "messages within " +
+                  std::to_string(kCatchUp.count()) + " s");
   }
 
   void stop() override {
@@ -168,8 +169,8 @@ class NatsSyncBus : public SyncBus {
       if (auto newest = last(robot)) p.newest = std::move(*newest);
       return p;
     }
-    throw ServiceError(503, "the sync stream (NATS JetStream) did not acknowledge the sync: " +
-                                nats_text(s));
+    throw ServiceError(
+        503, "the sync stream (NATS JetStream) did not acknowledge the sync: " + nats_text(s));
   }
 
   std::vector<SyncMessage> tail(const std::string& robot, std::size_t n,
@@ -224,8 +225,8 @@ class NatsSyncBus : public SyncBus {
   // reconnecting: say so now rather than wait for the time-out
   void check_connected() const {
     if (natsConnection_Status(nc_) != NATS_CONN_STATUS_CONNECTED)
-      throw ServiceError(503, "the sync stream (NATS JetStream) is unreachable: reconnecting to " +
-                                  joined());
+      throw ServiceError(
+          503, "the sync stream (NATS JetStream) is unreachable: reconnecting to " + joined());
   }
 
   std::string joined() const {

@@ -3,9 +3,11 @@
 // robots) while --robots robots post syncs at --rate Hz over HTTP; samples the server's RSS
 // from /proc/PID/status. Prints one JSON summary: frames served, 503s, errors, distinct frames
 // per second, p50/p99 latency, syncs sent/accepted (each robot's count checked against
-// /api/v1/robots at the end), sync latency and the RSS samples. With --report S it also prints,
-// every S seconds, one JSON line of the figures so far (for a soak: RSS, p99 and errors as they
-// go).
+// /api/v1/robots at the end), syncs per second and their p50/p99 latency, and the RSS samples.
+// --port may be nginx in front of replicas (deploy/local-cluster.sh); --rate above what the
+// posters manage (e.g. 100000) posts back to back: the sync throughput. With --report S it also
+// prints, every S seconds, one JSON line of the figures so far (for a soak: RSS, p99 and errors as
+// they go).
 //
 //   pss_load --port 8080 --pid PID [--clients 16] [--duration 60] [--robots 100] [--rate 10]
 //            [--watched 4] [--width 640 --height 480] [--area X0,Y0,X1,Y1] [--seed 1]
@@ -233,10 +235,11 @@ int main(int argc, char** argv) {
   }
 
   // RSS every 5 s; a report line every o.report s (p99 over the frames since the last one)
-  const auto p99_of = [](std::vector<double> v) {
+  const auto quantile_of = [](std::vector<double> v, double q) {
     std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(0.99 * v.size()))];
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))];
   };
+  const auto p99_of = [&](std::vector<double> v) { return quantile_of(std::move(v), 0.99); };
   nlohmann::json rss = nlohmann::json::array();
   std::size_t reported = 0;
   double next_report = o.report;
@@ -306,6 +309,8 @@ int main(int argc, char** argv) {
       {"p99_ms", 1000 * pct(0.99)},
       {"states", states.load()},
       {"state_errors", state_errors.load()},
+      {"syncs_per_s", static_cast<double>(sync_latencies.size()) / elapsed},
+      {"sync_p50_ms", 1000 * quantile_of(sync_latencies, 0.50)},
       {"sync_p99_ms", 1000 * p99_of(sync_latencies)},
       {"syncs_sent", sent},
       {"syncs_not_kept", lost},

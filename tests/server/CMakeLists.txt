@@ -67,3 +67,8 @@ target_link_libraries(pss_stream_load PRIVATE PkgConfig::HTTPLIB nlohmann_json::
 add_executable(pss_vda5050_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/vda5050_load.cpp)
 target_link_libraries(pss_vda5050_load PRIVATE PkgConfig::MOSQUITTO nlohmann_json::nlohmann_json
                                                pss_options)
+
+# the JetStream publish latency of syncs, through the SyncBus as `pss serve --nats` publishes them
+add_executable(pss_nats_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/nats_publish_load.cpp)
+target_link_libraries(pss_nats_load PRIVATE pss::service nlohmann_json::nlohmann_json
+                                            Threads::Threads pss_options)

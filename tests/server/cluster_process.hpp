@@ -61,8 +61,9 @@ inline bool port_free(int port) {
 
 // the first of `n` consecutive free ports (local-cluster.sh takes PORT .. PORT+N-1)
 inline int free_port_block(int n) {
-  std::mt19937 rng(static_cast<unsigned>(::getpid()) * 7919u +
-                   static_cast<unsigned>(std::chrono::steady_clock::now().time_since_epoch().count()));
+  std::mt19937 rng(
+      static_cast<unsigned>(::getpid()) * 7919u +
+      static_cast<unsigned>(std::chrono::steady_clock::now().time_since_epoch().count()));
   for (int attempt = 0; attempt < 200; ++attempt) {
     const int base = 20000 + static_cast<int>(rng() % 30000);
     bool all = true;
@@ -152,8 +153,8 @@ class NatsProcess {
 
   // whether it takes connections (within 20 s: a loaded machine starts it slowly)
   bool start() {
-    pid_ = spawn({"nats-server", "-js", "-sd", (dir_ / "store").string(), "-a", "127.0.0.1",
-                  "-p", std::to_string(port_)},
+    pid_ = spawn({"nats-server", "-js", "-sd", (dir_ / "store").string(), "-a", "127.0.0.1", "-p",
+                  std::to_string(port_)},
                  dir_ / "nats.log");
     return wait_for_port(port_, 20.0);
   }
@@ -182,17 +183,10 @@ class LocalCluster {
     int out[2];
     if (port_ == 0 || ::pipe(out) != 0) return;
     ::setenv("PSS_BINARY", PSS_BINARY, 1);
-    std::vector<std::string> args = {"bash",
-                                     PSS_CLUSTER_SCRIPT,
-                                     "--replicas",
-                                     std::to_string(replicas),
-                                     "--port",
-                                     std::to_string(port_),
-                                     "--dir",
-                                     dir_.string(),
-                                     "--world",
-                                     office_manifest().string(),
-                                     "--"};
+    std::vector<std::string> args = {
+        "bash",    PSS_CLUSTER_SCRIPT,         "--replicas", std::to_string(replicas),
+        "--port",  std::to_string(port_),      "--dir",      dir_.string(),
+        "--world", office_manifest().string(), "--"};
     args.insert(args.end(), serve_options.begin(), serve_options.end());
     pid_ = spawn(args, dir_ / "cluster.log", out[1]);
     ::close(out[1]);
@@ -215,7 +209,7 @@ class LocalCluster {
   LocalCluster& operator=(const LocalCluster&) = delete;
 
   bool started() const { return started_; }
-  int port() const { return port_; }  // nginx
+  int port() const { return port_; }                   // nginx
   int replica_port(int k) const { return port_ + k; }  // k = 1 .. N
   int nats_port() const { return port_ + replicas_ + 1; }
   std::string nats_url() const { return "nats://127.0.0.1:" + std::to_string(nats_port()); }

@@ -86,7 +86,8 @@ std::map<std::string, double> newest_stamps(int port) {
   auto r = client(port)->Get("/api/v1/robots");
   if (!r || r->status != 200) {
     ADD_FAILURE() << "GET /api/v1/robots on port " << port << ": "
-                  << (r ? std::to_string(r->status) + " " + r->body : httplib::to_string(r.error()));
+                  << (r ? std::to_string(r->status) + " " + r->body
+                        : httplib::to_string(r.error()));
     return out;
   }
   const auto robots = nlohmann::json::parse(r->body);
@@ -101,14 +102,9 @@ class Replica {
   Replica(const std::filesystem::path& log, int port, const std::string& nats,
           const std::vector<std::string>& options)
       : port_(port) {
-    std::vector<std::string> args = {PSS_BINARY,
-                                     "serve",
-                                     "--world",
-                                     test::office_manifest().string(),
-                                     "--port",
-                                     std::to_string(port),
-                                     "--nats",
-                                     nats};
+    std::vector<std::string> args = {
+        PSS_BINARY,           "serve",  "--world", test::office_manifest().string(), "--port",
+        std::to_string(port), "--nats", nats};
     args.insert(args.end(), options.begin(), options.end());
     pid_ = test::spawn(args, log);
   }
@@ -179,8 +175,8 @@ TEST(Cluster, AKilledReplicaLosesNoSyncAndCatchesUpWhenRestarted) {
         auto state = c->Get((base + "/state").c_str());
         auto frame = c->Get((base + "/frame.png?width=160&height=120").c_str());
         views += 2;
-        view_failures += (state && state->status == 200 ? 0 : 1) +
-                         (frame && frame->status == 200 ? 0 : 1);
+        view_failures +=
+            (state && state->status == 200 ? 0 : 1) + (frame && frame->status == 200 ? 0 : 1);
       }
     });
   while (progress < kKillAt) std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -218,8 +214,8 @@ TEST(Cluster, AKilledReplicaLosesNoSyncAndCatchesUpWhenRestarted) {
 
   // a frame with an explicit t: the same ETag from every replica, the repeat from nginx's cache
   const double t = stamp0 + 0.5 * kRounds + 1.0;
-  const std::string frame_path = "/api/v1/robots/r0/frame.png?width=160&height=120&t=" +
-                                 test::exact(t);
+  const std::string frame_path =
+      "/api/v1/robots/r0/frame.png?width=160&height=120&t=" + test::exact(t);
   auto direct_1 = client(cluster.replica_port(1))->Get(frame_path.c_str());
   auto direct_3 = client(cluster.replica_port(3))->Get(frame_path.c_str());
   ASSERT_TRUE(direct_1 && direct_3);
@@ -314,8 +310,9 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
 
   // NATS back on its store: syncs are taken again (the replicas reconnect every 250 ms; 20 s
   // for a loaded machine)
-  const pid_t restarted = test::spawn({"nats-server", "-c", (cluster->dir() / "nats.conf").string()},
-                                      cluster->dir() / "logs" / "nats-restarted.log");
+  const pid_t restarted =
+      test::spawn({"nats-server", "-c", (cluster->dir() / "nats.conf").string()},
+                  cluster->dir() / "logs" / "nats-restarted.log");
   std::ofstream(cluster->dir() / "pids" / "nats.pid") << restarted << "\n";  // the script stops it
   ASSERT_TRUE(test::wait_for_port(cluster->nats_port(), 20.0));
   const auto back = std::chrono::steady_clock::now() + std::chrono::seconds(20);
@@ -333,7 +330,8 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
   EXPECT_EQ(newest_stamps(cluster->replica_port(1)), newest_stamps(cluster->replica_port(2)));
   for (const int k : {1, 2})
     for (const auto& [id, stamps] : acknowledged)
-      EXPECT_EQ(listed_stamps(cluster->replica_port(k), id), stamps) << "replica-" << k << " " << id;
+      EXPECT_EQ(listed_stamps(cluster->replica_port(k), id), stamps)
+          << "replica-" << k << " " << id;
 
   // SIGTERM to the script stops everything it started and clears the pid files
   std::vector<pid_t> pids;

@@ -55,7 +55,8 @@ int run_serve(int argc, char** argv) {
        "every sync must carry this token (default: $PSS_SYNC_TOKEN; none when unset)"},
       {"data-dir", "D", "append every accepted sync to D/robots/ID.jsonl; reload them on start"},
       {"nats", "URL[,URL..]",
-       "many replicas: syncs through the NATS JetStream stream PSS_SYNCS (the store; no --data-dir)"},
+       "many replicas: syncs through the NATS JetStream stream PSS_SYNCS (the store; no "
+       "--data-dir)"},
       {"nats-keep", "N",
        "syncs per robot the stream keeps, when this server creates it (default 10000)"},
       {"nats-replicas", "N",

@@ -35,8 +35,8 @@ class StreamHub;
 struct HttpOptions {
   ConnectionOptions connections;
   int max_width = 1920, max_height = 1080;
-  double frame_quantum = 0.05;      // s: frame times are rounded to this after the sync
-  double frame_timeout = 30.0;      // s a request waits for its frame
+  double frame_quantum = 0.05;  // s: frame times are rounded to this after the sync
+  double frame_timeout = 30.0;  // s a request waits for its frame
   // s a frame with an explicit t may be served again by caches (nginx proxy_cache, a CDN): the
   // next sync changes it, so no longer than a sync period
   int frame_max_age = 1;

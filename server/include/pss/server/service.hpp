@@ -74,7 +74,7 @@ struct ServiceOptions {
   double limit_factor = 10.0;         // |v|, |omega|, accelerations above this x the robot's
   std::size_t live_predictors = 16;   // robots whose PSS rollout is kept between requests
   double idle_evict = 600.0;      // s without sync or view before a robot leaves memory; 0: never
-  SyncBus* bus = nullptr;  // not owned, outlives the service; set: the stream is the store
+  SyncBus* bus = nullptr;         // not owned, outlives the service; set: the stream is the store
   std::function<double()> clock;  // the server clock in seconds; default: Unix time
 };
 

@@ -72,7 +72,7 @@ class SyncBus {
 };
 
 struct NatsOptions {
-  std::vector<std::string> servers;  // nats://HOST:PORT, any of the cluster's
+  std::vector<std::string> servers;     // nats://HOST:PORT, any of the cluster's
   std::int64_t keep_per_robot = 10000;  // messages per robot the stream keeps (when created)
   int stream_replicas = 1;              // copies of the stream in a JetStream cluster (created)
   double timeout = 2.0;                 // s: for an acknowledgement or a read
