@@ -1,11 +1,15 @@
 // The sync bus on NATS JetStream: --nats values, clear failures when nothing answers, publishes
 // in order (a stale expectation is refused and answered with the stream's newest), the robot's
 // older messages read back, deliveries (the newest of each robot, then every new one), and two
-// services over one stream answering the same numbers, one of them started late; the stream
-// gone and back. Against a nats-server of the test's own (skipped when it is not installed).
+// services over one stream answering the same numbers, one of them started late; UDP syncs
+// through the same path; the stream gone and back. Against a nats-server of the test's own (skipped
+// when it is not installed).
 #include "pss/server/sync_bus.hpp"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #include <condition_variable>
 #include <map>
@@ -16,6 +20,7 @@
 #include "pss/server/metrics.hpp"
 #include "pss/server/service.hpp"
 #include "pss/server/service_error.hpp"
+#include "pss/server/udp_intake.hpp"
 #include "server/cluster_process.hpp"
 #include "server/run_process.hpp"
 
@@ -259,6 +264,35 @@ TEST_F(SyncBusServiceTest, ReplicasAnswerTheSameNumbersAndALateOneCatchesUp) {
     const auto syncs = other->service->syncs("r", std::nullopt, std::nullopt, 100);
     EXPECT_EQ(syncs->count(), 12u);
   }
+}
+
+TEST_F(SyncBusServiceTest, UdpSyncsArePublishedThroughTheSamePath) {
+  auto one = replica();
+  auto two = replica();
+  UdpIntake udp(*one->service, one->metrics, "127.0.0.1", 0);
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(udp.port()));
+  ::inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
+  std::string datagram = sync_at(90.0, 0);
+  datagram.insert(1, R"("robot": "u", )");
+  ::sendto(fd, datagram.data(), datagram.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
+  ::close(fd);
+  // on the other replica, from the stream (5 s: loopback takes milliseconds, a loaded machine
+  // may hold the intake thread up)
+  std::optional<Prediction> seen;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!seen && std::chrono::steady_clock::now() < deadline) {
+    try {
+      seen = two->service->predict("u", 91.0, false, true);
+    } catch (const ServiceError&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  ASSERT_TRUE(seen);
+  EXPECT_EQ(seen->sync.stamp, 90.0);
+  EXPECT_EQ(one->metrics.syncs("udp", SyncOutcome::accepted), 1u);
 }
 
 TEST_F(SyncBusServiceTest, WithoutTheStreamSyncsAre503AndViewingGoesOn) {
