@@ -3,7 +3,8 @@
 # free ports, runs pss_load through its nginx (frames and syncs; its options are those given,
 # see tests/load/server_load.cpp) and, with --publish S, pss_nats_load against its NATS for S
 # seconds (the JetStream publish latency of syncs), prints both reports and stops the cluster.
-#   scripts/bench_cluster.sh [--replicas 2] [--publish 20] [-- pss_load options]
+#   scripts/bench_cluster.sh [--replicas 2] [--render-threads 2] [--publish 20] [-- pss_load options]
+# (--render-threads: each replica's render workers)
 # e.g. the README's figures:
 #   scripts/bench_cluster.sh --replicas 1 -- --clients 16 --watched 16 --robots 100 --rate 1 --duration 30
 #   scripts/bench_cluster.sh --replicas 2 -- --clients 0 --robots 100 --rate 100000 --duration 20
@@ -11,11 +12,12 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${PSS_BUILD_DIR:-$root/build}
-replicas=2 publish=0
+replicas=2 publish=0 render_threads=2
 while [[ $# -gt 0 ]]; do
   case $1 in
     --replicas) replicas=$2; shift 2 ;;
     --publish) publish=$2; shift 2 ;;
+    --render-threads) render_threads=$2; shift 2 ;;
     --) shift; break ;;
     *) echo "bench_cluster.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -36,7 +38,7 @@ done
 dir=$(mktemp -d /tmp/pss-bench-cluster.XXXXXX)
 out=$dir/cluster.out
 PSS_BINARY=$build/server/pss "$root/deploy/local-cluster.sh" --replicas "$replicas" --port "$port" \
-  --dir "$dir" >"$out" 2>&1 &
+  --dir "$dir" -- --render-threads "$render_threads" >"$out" 2>&1 &
 cluster=$!
 trap 'kill -TERM $cluster 2>/dev/null; wait $cluster 2>/dev/null || true' EXIT
 for _ in $(seq 1200); do
@@ -46,7 +48,7 @@ for _ in $(seq 1200); do
 done
 grep -q "local-cluster.sh: http://" "$out" || { echo "bench_cluster.sh: the cluster did not start" >&2; exit 1; }
 
-echo "replicas: $replicas (load average $(cut -d' ' -f1-3 /proc/loadavg))"
+echo "replicas: $replicas, $render_threads render threads each (load average $(cut -d' ' -f1-3 /proc/loadavg))"
 "$build/tests/server/pss_load" --port "$port" --pid "$(cat "$dir/pids/replica-1.pid")" "$@"
 if [[ $publish != 0 ]]; then
   for threads in 1 4; do

@@ -2,9 +2,12 @@
 // (the SyncBus: one publish at a time per robot, each naming the robot's last stream sequence,
 // the reply waited for), without HTTP. --threads publishers, each for its share of --robots
 // robots, back to back for --duration seconds. Prints one JSON object: publishes, publishes/s,
-// refusals (a stale expectation: none when nothing else publishes), p50/p90/p99/max latency.
+// refusals (a stale expectation: none when nothing else publishes these robots), p50/p90/p99/max
+// latency.
 //
 //   pss_nats_load --nats nats://127.0.0.1:4222 [--robots 100] [--threads 4] [--duration 20]
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -58,6 +61,8 @@ int main(int argc, char** argv) {
     std::atomic<bool> stop{false};
     std::vector<std::thread> publishers;
     const double stamp0 = unix_now();
+    // robots of this run only (a run before it left its own in the stream)
+    const std::string prefix = "bench" + std::to_string(::getpid()) + "-";
     for (int p = 0; p < threads; ++p)
       publishers.emplace_back([&, p] {
         // each robot's last stream sequence, as a replica keeps it
@@ -66,7 +71,7 @@ int main(int argc, char** argv) {
         for (int round = 0; !stop; ++round)
           for (int r = p; r < robots && !stop; r += threads) {
             pss::SyncMessage m;
-            m.robot = "bench" + std::to_string(r);
+            m.robot = prefix + std::to_string(r);
             m.stamp = stamp0 + 0.001 * round;
             m.pose = {3.0, 2.0, 0.0};
             m.v = 0.3;

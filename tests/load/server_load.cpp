@@ -13,7 +13,7 @@
 //            [--watched 4] [--width 640 --height 480] [--area X0,Y0,X1,Y1] [--seed 1]
 //            (poses and goals drawn in --area; default: the world's area, 1 m inside)
 //            [--state-sweep 1]   (also ask every robot's PSS state in turn, so each plans)
-//            [--report S]
+//            [--report S] [--posters 4]  (threads posting the syncs)
 #include <httplib.h>
 
 #include <algorithm>
@@ -51,6 +51,7 @@ double rss_mib(int pid) {
 
 struct Options {
   int port = 8080, pid = 0, clients = 16, robots = 100, watched = 4, width = 640, height = 480;
+  int posters = 4;           // threads posting the syncs, each for its share of the robots
   bool state_sweep = false;  // one more thread asking every robot's PSS state in turn
   double duration = 60.0, rate = 10.0, report = 0.0;
   double area[4] = {0, 0, 0, 0};  // none given: the world's area from /healthz, 1 m in
@@ -77,6 +78,8 @@ Options parse(int argc, char** argv) {
       o.height = std::stoi(v);
     else if (k == "--duration")
       o.duration = std::stod(v);
+    else if (k == "--posters")
+      o.posters = std::max(1, std::stoi(v));
     else if (k == "--rate")
       o.rate = std::stod(v);
     else if (k == "--seed")
@@ -157,10 +160,9 @@ int main(int argc, char** argv) {
   std::vector<double> latencies, sync_latencies;
   std::set<std::string> etags;
 
-  // syncs: 4 posting threads, each for a quarter of the robots, at the rate
+  // syncs: o.posters posting threads, each for its share of the robots, at the rate
   std::vector<std::thread> threads;
-  constexpr int kPosters = 4;
-  for (int p = 0; p < kPosters; ++p) {
+  for (int p = 0; p < o.posters; ++p) {
     threads.emplace_back([&, p] {
       httplib::Client c("127.0.0.1", o.port);
       c.set_keep_alive(true);
@@ -169,7 +171,8 @@ int main(int argc, char** argv) {
       while (!stop) {
         next += std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double>(1.0 / o.rate));
-        for (std::size_t i = static_cast<std::size_t>(p); i < robots.size(); i += kPosters) {
+        for (std::size_t i = static_cast<std::size_t>(p); i < robots.size();
+             i += static_cast<std::size_t>(o.posters)) {
           auto& r = robots[i];
           const auto t0 = Clock::now();
           auto res = c.Post(("/api/v1/robots/" + r.id + "/sync").c_str(),
