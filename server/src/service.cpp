@@ -113,8 +113,14 @@ Service::Service(const World& world, const ValueIterationPlanner& planner, Servi
     if (!options_.data_dir.empty())
       throw Error("--data-dir: not used with --nats (the stream is the store)");
     options_.memory_history = 0;  // the stream answers syncs?from=&to=
-  }
-  if (!options_.data_dir.empty()) {
+    // every robot's newest sync before the first request; no delivery outlives a failed start
+    try {
+      options_.bus->start([this](const StoredSync& stored) { receive(stored); });
+    } catch (...) {
+      options_.bus->stop();
+      throw;
+    }
+  } else if (!options_.data_dir.empty()) {
     options_.memory_history = 0;  // the log on disk answers syncs?from=&to=
     store_ = std::make_unique<SyncStore>(options_.data_dir / "robots", options_.log_max_bytes);
     reload();
@@ -123,7 +129,6 @@ Service::Service(const World& world, const ValueIterationPlanner& planner, Servi
                      [this] { return static_cast<double>(robot_ids().size()); });
   metrics_.set_gauge("pss_robots_in_memory", "Robots whose syncs and predictors are in memory.",
                      [this] { return static_cast<double>(robots_in_memory()); });
-  if (options_.bus) options_.bus->start([this](const StoredSync& stored) { receive(stored); });
   if (options_.idle_evict > 0.0) evict_thread_ = std::thread([this] { run_evictions(); });
 }
 
