@@ -40,6 +40,7 @@ done
 pss=${PSS_BINARY:-}
 [[ -n $pss ]] || { [[ -x $root/build/server/pss ]] && pss=$root/build/server/pss; } || true
 [[ -n $pss ]] || pss=$(command -v pss) || die "no pss executable (build it, or set PSS_BINARY)"
+PATH=$PATH:/usr/sbin:/sbin  # nginx lives in sbin, which a user's PATH may lack
 command -v nats-server >/dev/null || die "nats-server not found (scripts/setup.sh installs it)"
 command -v nginx >/dev/null || die "nginx not found (scripts/setup.sh installs it)"
 [[ -n $dir ]] || dir=$(mktemp -d /tmp/pss-cluster.XXXXXX)

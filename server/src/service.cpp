@@ -88,6 +88,16 @@ struct Service::Session {
     if (memory_history > 0) push_bounded(history, m, memory_history);
   }
 
+  // whether `m` is no newer than the newest: then it is counted and `result` says so
+  bool stale(const SyncMessage& m, SyncResult& result) {
+    if (!newest || m.stamp > newest->stamp) return false;
+    const bool is_duplicate = m.stamp == newest->stamp;
+    ++(is_duplicate ? duplicate : older);
+    result.reason = is_duplicate ? "duplicate" : "older";
+    result.newest_stamp = newest->stamp;
+    return true;
+  }
+
   // a message of the stream, in stream order: applied when it is newer than `newest`; false
   // when it was seen already (this replica's own, delivered back) or is older
   bool take(const StoredSync& stored, std::size_t window) {
@@ -291,11 +301,7 @@ SyncResult Service::submit_sync(std::string_view robot, std::string_view body,
       s->last_used = SteadyClock::now();
       SyncResult result;
       result.message = m;
-      if (s->newest && m.stamp <= s->newest->stamp) {
-        const bool duplicate = m.stamp == s->newest->stamp;
-        ++(duplicate ? s->duplicate : s->older);
-        result.reason = duplicate ? "duplicate" : "older";
-        result.newest_stamp = s->newest->stamp;
+      if (s->stale(m, result)) {
         metrics_.count_sync(transport, SyncOutcome::stale);
         return result;
       }
@@ -323,11 +329,7 @@ SyncResult Service::publish(const SessionPtr& s, const SyncMessage& m, std::stri
     {
       const std::lock_guard lock(s->mutex);
       s->last_used = SteadyClock::now();
-      if (s->newest && m.stamp <= s->newest->stamp) {
-        const bool duplicate = m.stamp == s->newest->stamp;
-        ++(duplicate ? s->duplicate : s->older);
-        result.reason = duplicate ? "duplicate" : "older";
-        result.newest_stamp = s->newest->stamp;
+      if (s->stale(m, result)) {
         metrics_.count_sync(transport, SyncOutcome::stale);
         return result;
       }

@@ -91,6 +91,7 @@ class Process {
     }
     return exit_status_;
   }
+  pid_t pid() const { return pid_; }
   std::string out() const { return read(out_); }
   std::string err() const { return read(err_); }
 

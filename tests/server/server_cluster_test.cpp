@@ -24,20 +24,9 @@
 namespace pss {
 namespace {
 
-double unix_now() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 std::filesystem::path test_dir() {
   return test::output_dir() / "cluster" /
          ::testing::UnitTest::GetInstance()->current_test_info()->name();
-}
-
-std::string log_of(const test::LocalCluster& c) {
-  std::ifstream in(c.dir() / "cluster.log");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // robot k's sync of round `round`: driving along the office's corridor towards one goal
@@ -99,27 +88,29 @@ std::map<std::string, double> newest_stamps(int port) {
 // `pss serve --nats` of its own (a replica restarted, or one more); stopped when it goes
 class Replica {
  public:
-  Replica(const std::filesystem::path& log, int port, const std::string& nats,
+  Replica(const std::string& name, int port, const std::string& nats,
           const std::vector<std::string>& options)
       : port_(port) {
     std::vector<std::string> args = {
         PSS_BINARY,           "serve",  "--world", test::office_manifest().string(), "--port",
         std::to_string(port), "--nats", nats};
     args.insert(args.end(), options.begin(), options.end());
-    pid_ = test::spawn(args, log);
+    process_ = std::make_unique<test::Process>(name, args);
   }
-  ~Replica() { test::stop_process(pid_, SIGTERM); }
+  ~Replica() { process_->stop(SIGTERM); }
   Replica(const Replica&) = delete;
   Replica& operator=(const Replica&) = delete;
   // it takes connections once it has caught up with the stream (two minutes: the world loads
   // slowly on a loaded 2-core machine)
-  bool ready() const { return test::wait_for_port(port_, 120.0); }
-  pid_t pid() const { return pid_; }
+  bool ready() const {
+    return test::wait_for([&] { return test::listening(port_); }, 120.0);
+  }
+  pid_t pid() const { return process_->pid(); }
   int port() const { return port_; }
 
  private:
   int port_;
-  pid_t pid_ = -1;
+  std::unique_ptr<test::Process> process_;
 };
 
 // the options every replica of these tests runs with: one render thread each (three replicas
@@ -129,9 +120,9 @@ const std::vector<std::string> kServeOptions = {"--render-threads", "1"};
 TEST(Cluster, AKilledReplicaLosesNoSyncAndCatchesUpWhenRestarted) {
   if (const auto why = test::missing_cluster_programs(); !why.empty()) GTEST_SKIP() << why;
   test::LocalCluster cluster(test_dir(), 3, kServeOptions);
-  ASSERT_TRUE(cluster.started()) << log_of(cluster);
+  ASSERT_TRUE(cluster.started()) << cluster.output();
   constexpr int kRobots = 20, kRounds = 12, kKillAt = 4, kPosters = 4, kViewers = 2;
-  const double stamp0 = unix_now() - 10.0;
+  const double stamp0 = test::unix_now() - 10.0;
 
   // every robot's first sync, so that viewers find them all
   {
@@ -188,6 +179,7 @@ TEST(Cluster, AKilledReplicaLosesNoSyncAndCatchesUpWhenRestarted) {
   for (std::size_t t = kPosters; t < threads.size(); ++t) threads[t].join();
   std::printf("cluster: %d syncs failed, %d of %d views failed around the kill\n",
               sync_failures.load(), view_failures.load(), views.load());
+  std::fflush(stdout);  // (before the next fork: a child would write it out again)
   // at most what was in flight at the kill: one request of each client (nginx passes the others
   // to the next replica)
   EXPECT_LE(sync_failures + view_failures, kPosters + kViewers);
@@ -230,8 +222,8 @@ TEST(Cluster, AKilledReplicaLosesNoSyncAndCatchesUpWhenRestarted) {
   EXPECT_EQ(repeat->get_header_value("X-Cache-Status"), "HIT");
 
   // replica-2 back on its port: it catches up from the stream and answers the same numbers
-  Replica restarted(cluster.dir() / "logs" / "replica-2-restarted.log", cluster.replica_port(2),
-                    cluster.nats_url(), kServeOptions);
+  Replica restarted("replica-2-restarted", cluster.replica_port(2), cluster.nats_url(),
+                    kServeOptions);
   ASSERT_TRUE(restarted.ready());
   const auto newest = newest_stamps(cluster.replica_port(1));
   ASSERT_EQ(newest.size(), static_cast<std::size_t>(kRobots));
@@ -256,9 +248,9 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
   if (const auto why = test::missing_cluster_programs(); !why.empty()) GTEST_SKIP() << why;
   std::optional<test::LocalCluster> cluster;
   cluster.emplace(test_dir(), 2, kServeOptions);
-  ASSERT_TRUE(cluster->started()) << log_of(*cluster);
+  ASSERT_TRUE(cluster->started()) << cluster->output();
   auto c = client(cluster->port());
-  const double stamp0 = unix_now() - 10.0;
+  const double stamp0 = test::unix_now() - 10.0;
   std::map<std::string, std::set<double>> acknowledged;
   int round = 0;
   const auto post_round = [&] {
@@ -310,11 +302,11 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
 
   // NATS back on its store: syncs are taken again (the replicas reconnect every 250 ms; 20 s
   // for a loaded machine)
-  const pid_t restarted =
-      test::spawn({"nats-server", "-c", (cluster->dir() / "nats.conf").string()},
-                  cluster->dir() / "logs" / "nats-restarted.log");
-  std::ofstream(cluster->dir() / "pids" / "nats.pid") << restarted << "\n";  // the script stops it
-  ASSERT_TRUE(test::wait_for_port(cluster->nats_port(), 20.0));
+  test::Process restarted("nats-restarted",
+                          {"nats-server", "-c", (cluster->dir() / "nats.conf").string()});
+  // (the script stops it)
+  std::ofstream(cluster->dir() / "pids" / "nats.pid") << restarted.pid() << "\n";
+  ASSERT_TRUE(test::wait_for([&] { return test::listening(cluster->nats_port()); }, 20.0));
   const auto back = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (post_round() != 0 && std::chrono::steady_clock::now() < back)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -341,7 +333,7 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
   }
   const std::filesystem::path pid_dir = cluster->dir() / "pids";
   cluster.reset();
-  test::stop_process(restarted, SIGTERM);  // reaped here (the script signalled it)
+  restarted.stop(SIGTERM);  // reaped here (the script signalled it)
   EXPECT_TRUE(std::filesystem::is_empty(pid_dir));
   for (const pid_t pid : pids) EXPECT_NE(::kill(pid, 0), 0) << pid << " still runs";
 }
@@ -353,10 +345,10 @@ TEST(Cluster, AReplicasMemoryWith1000RobotsIsBounded) {
   if (const auto why = test::missing_cluster_programs(); !why.empty()) GTEST_SKIP() << why;
   const std::vector<std::string> options = {"--render-threads", "1", "--idle-evict", "4"};
   test::LocalCluster cluster(test_dir(), 1, options);
-  ASSERT_TRUE(cluster.started()) << log_of(cluster);
+  ASSERT_TRUE(cluster.started()) << cluster.output();
   const pid_t pid = cluster.pid_of("replica-1");
   const int port = cluster.replica_port(1);
-  const double stamp0 = unix_now() - 50.0;
+  const double stamp0 = test::unix_now() - 50.0;
   constexpr int kSyncs = 10;
 
   // each robot's syncs over a few connections, then its PSS state once (so each plans and reads
@@ -388,8 +380,7 @@ TEST(Cluster, AReplicasMemoryWith1000RobotsIsBounded) {
   const double rss_1000 = test::rss_mib_of(pid);
 
   // one more replica, started now: 1000 robots from the stream
-  Replica late(cluster.dir() / "logs" / "late.log", test::free_port_block(1), cluster.nats_url(),
-               options);
+  Replica late("late", test::free_port(), cluster.nats_url(), options);
   ASSERT_TRUE(late.ready());
   EXPECT_EQ(newest_stamps(late.port()).size(), 1000u);
   ASSERT_EQ(post_and_view(late.port(), 0, 1000, false), 0);

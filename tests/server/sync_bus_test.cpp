@@ -94,7 +94,7 @@ TEST(NatsServers, ParsesCommaListsAndNamesTheBadOne) {
 
 TEST(NatsServers, NothingListeningIsOneClearError) {
   NatsOptions o;
-  o.servers = {"nats://127.0.0.1:" + std::to_string(test::free_port_block(1))};
+  o.servers = {"nats://127.0.0.1:" + std::to_string(test::free_port())};
   try {
     connect_nats(o);
     ADD_FAILURE() << "connected to nothing";
@@ -107,7 +107,7 @@ TEST(NatsServers, NothingListeningIsOneClearError) {
 
 TEST(NatsServers, ServeRefusesBadNatsOptionsWithOneLine) {
   const std::string world = "--world " + test::office_manifest().string();
-  const std::string nothing = "nats://127.0.0.1:" + std::to_string(test::free_port_block(1));
+  const std::string nothing = "nats://127.0.0.1:" + std::to_string(test::free_port());
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--nats not-a-url", "--nats: 'not-a-url' is not a nats://HOST:PORT URL"},
       {"--nats " + nothing + " --data-dir /tmp/x", "--data-dir: not used with --nats"},
@@ -128,7 +128,7 @@ class SyncBusTest : public ::testing::Test {
     if (const auto why = test::missing_cluster_programs(false); !why.empty()) GTEST_SKIP() << why;
     std::filesystem::remove_all(test_dir());
     nats_ = std::make_unique<test::NatsProcess>(test_dir() / "nats");
-    ASSERT_TRUE(test::wait_for_port(nats_->port(), 1.0));
+    ASSERT_TRUE(test::listening(nats_->port()));
   }
   std::unique_ptr<test::NatsProcess> nats_;
 };
