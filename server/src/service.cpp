@@ -180,7 +180,7 @@ void Service::receive(const StoredSync& stored) {
     if (s->take(stored, window_)) {
       s->last_used = SteadyClock::now();
       metrics_.add_counter("pss_stream_syncs_applied_total",
-                           "Syncs taken from the stream that this replica did not publish.");
+                           "Syncs applied as the stream delivered them (other replicas' mostly).");
     }
   } catch (const ServiceError&) {
     // one robot more than --max-robots: this replica does not answer for it

@@ -338,6 +338,23 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
   for (const pid_t pid : pids) EXPECT_NE(::kill(pid, 0), 0) << pid << " still runs";
 }
 
+// the deploy files are valid as they stand: nginx.conf with a private prefix, the three-node
+// JetStream config with its node named
+TEST(Cluster, TheDeployConfigsAreValidAsTheyStand) {
+  if (const auto why = test::missing_cluster_programs(); !why.empty()) GTEST_SKIP() << why;
+  const auto prefix = test_dir();
+  std::filesystem::remove_all(prefix);
+  for (const char* sub : {"logs", "tmp", "cache"}) std::filesystem::create_directories(prefix / sub);
+  const std::filesystem::path deploy = std::filesystem::path(PSS_CLUSTER_SCRIPT).parent_path();
+  test::Process nginx("nginx-t", {test::on_path("nginx") ? "nginx" : "/usr/sbin/nginx", "-t",
+                                  "-p", prefix.string(), "-c", (deploy / "nginx.conf").string()});
+  EXPECT_EQ(nginx.stop(0), 0) << nginx.err();  // (signal 0: only waits for it to end)
+  test::Process nats("nats-t", {"nats-server", "-t", "-c", (deploy / "nats-cluster.conf").string()},
+                     {"PSS_NATS_NODE=nats-1"});
+  EXPECT_EQ(nats.stop(0), 0) << nats.err();
+  EXPECT_NE((nats.out() + nats.err()).find("is valid"), std::string::npos) << nats.err();
+}
+
 // the single server's figure (server_limits_test.cpp): with 1000 robots and then idle past the
 // eviction, within 20 MiB of the resident memory with 10; here for a replica that posted them
 // and for one that caught up with them from the stream
