@@ -3,15 +3,17 @@
 // robots) while --robots robots post syncs at --rate Hz over HTTP; samples the server's RSS
 // from /proc/PID/status. Prints one JSON summary: frames served, 503s, errors, distinct frames
 // per second, p50/p99 latency, syncs sent/accepted (each robot's count checked against
-// /api/v1/robots at the end), sync latency and the RSS samples. With --report S it also prints,
-// every S seconds, one JSON line of the figures so far (for a soak: RSS, p99 and errors as they
-// go).
+// /api/v1/robots at the end), syncs per second and their p50/p99 latency, and the RSS samples.
+// --port may be nginx in front of replicas (deploy/local-cluster.sh); --rate above what the
+// posters manage (e.g. 100000) posts back to back: the sync throughput. With --report S it also
+// prints, every S seconds, one JSON line of the figures so far (for a soak: RSS, p99 and errors as
+// they go).
 //
 //   pss_load --port 8080 --pid PID [--clients 16] [--duration 60] [--robots 100] [--rate 10]
 //            [--watched 4] [--width 640 --height 480] [--area X0,Y0,X1,Y1] [--seed 1]
 //            (poses and goals drawn in --area; default: the world's area, 1 m inside)
 //            [--state-sweep 1]   (also ask every robot's PSS state in turn, so each plans)
-//            [--report S]
+//            [--report S] [--posters 4]  (threads posting the syncs)
 #include <httplib.h>
 
 #include <algorithm>
@@ -49,6 +51,7 @@ double rss_mib(int pid) {
 
 struct Options {
   int port = 8080, pid = 0, clients = 16, robots = 100, watched = 4, width = 640, height = 480;
+  int posters = 4;           // threads posting the syncs, each for its share of the robots
   bool state_sweep = false;  // one more thread asking every robot's PSS state in turn
   double duration = 60.0, rate = 10.0, report = 0.0;
   double area[4] = {0, 0, 0, 0};  // none given: the world's area from /healthz, 1 m in
@@ -75,6 +78,8 @@ Options parse(int argc, char** argv) {
       o.height = std::stoi(v);
     else if (k == "--duration")
       o.duration = std::stod(v);
+    else if (k == "--posters")
+      o.posters = std::max(1, std::stoi(v));
     else if (k == "--rate")
       o.rate = std::stod(v);
     else if (k == "--seed")
@@ -155,10 +160,9 @@ int main(int argc, char** argv) {
   std::vector<double> latencies, sync_latencies;
   std::set<std::string> etags;
 
-  // syncs: 4 posting threads, each for a quarter of the robots, at the rate
+  // syncs: o.posters posting threads, each for its share of the robots, at the rate
   std::vector<std::thread> threads;
-  constexpr int kPosters = 4;
-  for (int p = 0; p < kPosters; ++p) {
+  for (int p = 0; p < o.posters; ++p) {
     threads.emplace_back([&, p] {
       httplib::Client c("127.0.0.1", o.port);
       c.set_keep_alive(true);
@@ -167,7 +171,8 @@ int main(int argc, char** argv) {
       while (!stop) {
         next += std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double>(1.0 / o.rate));
-        for (std::size_t i = static_cast<std::size_t>(p); i < robots.size(); i += kPosters) {
+        for (std::size_t i = static_cast<std::size_t>(p); i < robots.size();
+             i += static_cast<std::size_t>(o.posters)) {
           auto& r = robots[i];
           const auto t0 = Clock::now();
           auto res = c.Post(("/api/v1/robots/" + r.id + "/sync").c_str(),
@@ -233,10 +238,11 @@ int main(int argc, char** argv) {
   }
 
   // RSS every 5 s; a report line every o.report s (p99 over the frames since the last one)
-  const auto p99_of = [](std::vector<double> v) {
+  const auto quantile_of = [](std::vector<double> v, double q) {
     std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(0.99 * v.size()))];
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))];
   };
+  const auto p99_of = [&](std::vector<double> v) { return quantile_of(std::move(v), 0.99); };
   nlohmann::json rss = nlohmann::json::array();
   std::size_t reported = 0;
   double next_report = o.report;
@@ -306,6 +312,8 @@ int main(int argc, char** argv) {
       {"p99_ms", 1000 * pct(0.99)},
       {"states", states.load()},
       {"state_errors", state_errors.load()},
+      {"syncs_per_s", static_cast<double>(sync_latencies.size()) / elapsed},
+      {"sync_p50_ms", 1000 * quantile_of(sync_latencies, 0.50)},
       {"sync_p99_ms", 1000 * p99_of(sync_latencies)},
       {"syncs_sent", sent},
       {"syncs_not_kept", lost},
