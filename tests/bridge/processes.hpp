@@ -67,6 +67,7 @@ class Process {
       ::execvp(args[0], args.data());
       ::_exit(127);
     }
+    ::setpgid(pid_, pid_);  // the child's own group from here on, whichever runs first
   }
   ~Process() { stop(SIGKILL); }
   Process(const Process&) = delete;
@@ -80,10 +81,11 @@ class Process {
     exit_status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     return false;
   }
-  // sends `signal` and reaps; the exit status (128 + signal when killed by it)
+  // sends `signal` to the process and what it started (roscore's rosmaster and rosout: its
+  // process group), and reaps it; the exit status (128 + signal when killed by it)
   int stop(int signal = SIGTERM) {
     if (pid_ > 0) {
-      ::kill(pid_, signal);
+      if (::kill(-pid_, signal) != 0) ::kill(pid_, signal);
       int status = 0;
       ::waitpid(pid_, &status, 0);
       exit_status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);

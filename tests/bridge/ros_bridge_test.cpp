@@ -47,6 +47,9 @@ class RosBridgeTest : public ::testing::Test {
     delete node_;
     node_ = nullptr;
     if (ros::isInitialized()) ros::shutdown();
+    // roslaunch stops rosmaster and rosout on SIGINT (they run in sessions of their own, which
+    // a signal to roscore's process group does not reach)
+    if (master_ != nullptr) master_->stop(SIGINT);
     delete master_;
     master_ = nullptr;
   }

@@ -119,7 +119,11 @@ class LocalCluster {
                    120.0) &&
                script_->running();
   }
-  ~LocalCluster() { script_->stop(SIGTERM); }
+  // the script alone is signalled (not its process group): stopping what it started is its job
+  ~LocalCluster() {
+    if (script_->pid() > 0) ::kill(script_->pid(), SIGTERM);
+    script_->stop(0);  // waits for it
+  }
   LocalCluster(const LocalCluster&) = delete;
   LocalCluster& operator=(const LocalCluster&) = delete;
 
