@@ -344,10 +344,11 @@ TEST(Cluster, TheDeployConfigsAreValidAsTheyStand) {
   if (const auto why = test::missing_cluster_programs(); !why.empty()) GTEST_SKIP() << why;
   const auto prefix = test_dir();
   std::filesystem::remove_all(prefix);
-  for (const char* sub : {"logs", "tmp", "cache"}) std::filesystem::create_directories(prefix / sub);
+  for (const char* sub : {"logs", "tmp", "cache"})
+    std::filesystem::create_directories(prefix / sub);
   const std::filesystem::path deploy = std::filesystem::path(PSS_CLUSTER_SCRIPT).parent_path();
-  test::Process nginx("nginx-t", {test::on_path("nginx") ? "nginx" : "/usr/sbin/nginx", "-t",
-                                  "-p", prefix.string(), "-c", (deploy / "nginx.conf").string()});
+  test::Process nginx("nginx-t", {test::on_path("nginx") ? "nginx" : "/usr/sbin/nginx", "-t", "-p",
+                                  prefix.string(), "-c", (deploy / "nginx.conf").string()});
   EXPECT_EQ(nginx.stop(0), 0) << nginx.err();  // (signal 0: only waits for it to end)
   test::Process nats("nats-t", {"nats-server", "-t", "-c", (deploy / "nats-cluster.conf").string()},
                      {"PSS_NATS_NODE=nats-1"});
