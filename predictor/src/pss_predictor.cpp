@@ -306,15 +306,16 @@ double PssPredictor::spread_scale(double h) const {
   double longest = 0.0;
   for (const CalibrationPair& c : calibration_) longest = std::max(longest, c.gap);
   const double width = params_.calibration_width;
-  const auto distance = [&](double gap) { return std::log(std::max(h, 1e-3) / gap) / width; };
+  std::vector<std::pair<double, double>> weighted;  // error, then its weight
   double least = std::numeric_limits<double>::infinity();
-  for (const CalibrationPair& c : calibration_)
-    least = std::min(least, std::pow(distance(c.gap), 2));
-  std::vector<std::pair<double, double>> weighted;  // error, weight
-  double sum = 0.0, sum2 = 0.0;
   for (const CalibrationPair& c : calibration_) {
-    const double w = std::exp(-0.5 * (std::pow(distance(c.gap), 2) - least));
-    weighted.emplace_back(c.error, w);
+    const double d2 = std::pow(std::log(std::max(h, 1e-3) / c.gap) / width, 2);
+    weighted.emplace_back(c.error, d2);  // the squared distance until all are known
+    least = std::min(least, d2);
+  }
+  double sum = 0.0, sum2 = 0.0;
+  for (auto& [error, w] : weighted) {
+    w = std::exp(-0.5 * (w - least));
     sum += w;
     sum2 += w * w;
   }
@@ -363,7 +364,8 @@ void PssPredictor::build_ensemble() {
 PredictedState PssPredictor::predict(double t) {
   PredictedState s = RolloutPredictor::predict(t);
   if (!spread_) return s;
-  // the members' scatter about this prediction, and what the route cannot know: how far along
+  // the floor, and the calibrated raw spread: the members' scatter about this prediction and
+  // what the route cannot know, how far along it the robot gets
   const double h = std::max(0.0, s.since_sync);
   const double f = floor_spread(), m = spread_scale(h) * raw_spread(h, scatter_about(t, s.pose));
   s.spread = std::sqrt(f * f + m * m);
