@@ -292,6 +292,11 @@ TEST_F(SyncBusServiceTest, UdpSyncsArePublishedThroughTheSamePath) {
   }
   ASSERT_TRUE(seen);
   EXPECT_EQ(seen->sync.stamp, 90.0);
+  // the intake counts the sync once JetStream's ack is back, which may come after the other
+  // replica has it from the stream: waited for under the same deadline
+  while (one->metrics.syncs("udp", SyncOutcome::accepted) == 0 &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_EQ(one->metrics.syncs("udp", SyncOutcome::accepted), 1u);
 }
 
