@@ -48,13 +48,21 @@ constexpr double kJitterMost = 0.3;  // m
 // the calibration's factor on the raw spread stays within these (a raw spread near 0, a robot
 // whose syncs never differ, would otherwise give any factor)
 constexpr double kLeastScale = 1e-2, kMostScale = 1e3;
+// leaving a stop: the hazards tried (ln 1/s: a stop of about 2 h to one of 0.1 s), the turn
+// carried on (s) and the fractions of the cruise speed tried
+constexpr double kLeastLnHazard = -9.0, kMostLnHazard = 2.0, kLnHazardStep = 0.05;
+constexpr double kMostDepartureTurn = 4.0, kDepartureTurnStep = 0.25;
+constexpr double kMostDepartureShare = 1.5, kDepartureShareStep = 0.05;
 // the goal counts as in sight when the planner's target is this close to it
 constexpr double kGoalInSight = 0.1;  // m
 
 }  // namespace
 
 void SpeedProfile::add(const SyncMessage& m) {
-  syncs_.push_back({m.stamp, m.pose.x, m.pose.y, std::abs(m.v), std::abs(m.omega)});
+  const double to_goal = m.goal ? std::hypot(m.goal->x() - m.pose.x, m.goal->y() - m.pose.y)
+                                : std::numeric_limits<double>::infinity();
+  syncs_.push_back({m.stamp, m.pose.x, m.pose.y, std::abs(m.v), std::abs(m.omega), m.pose.theta,
+                    m.omega, to_goal});
   if (syncs_.size() > history_) syncs_.pop_front();
 }
 
@@ -146,6 +154,80 @@ double SpeedProfile::travel_residual(bool standing, double cruise, double tau,
   }
   // until the stream has shown enough: half the cruise speed of doubt
   return n >= p.min_samples ? sum / static_cast<double>(n) : 0.25 * cruise * cruise;
+}
+
+std::optional<SpeedProfile::Departure> SpeedProfile::departure(double cruise,
+                                                               const PssParams& p) const {
+  // the pairs whose first sync stands at its goal: time apart, where the second is (from the
+  // first), the first's heading and turn rate, whether the robot had left
+  struct Pair {
+    double dt, dx, dy, theta, turn;
+    bool left;
+  };
+  std::vector<Pair> pairs;
+  std::size_t left = 0;
+  for (std::size_t i = 1; i < syncs_.size(); ++i) {
+    const Seen& a = syncs_[i - 1];
+    const Seen& b = syncs_[i];
+    const double dt = b.stamp - a.stamp;
+    if (a.v >= p.driving_speed || !(a.to_goal <= kJitterMost) || !(dt > 0.0) ||
+        dt > kPersistenceGap)
+      continue;
+    const double dx = b.x - a.x, dy = b.y - a.y;
+    pairs.push_back({dt, dx, dy, a.theta, a.turn, std::hypot(dx, dy) > kJitterMost});
+    left += pairs.back().left;
+  }
+  if (left < p.min_samples) return std::nullopt;
+
+  // the hazard of leaving: the maximum likelihood of which pairs had left (log-concave in it),
+  // over a grid of its logarithm from a stop of hours to one of a fraction of a second
+  double hazard = 0.0, best = -std::numeric_limits<double>::infinity();
+  for (double ln = kLeastLnHazard; ln <= kMostLnHazard; ln += kLnHazardStep) {
+    const double rate = std::exp(ln);
+    double likelihood = 0.0;
+    for (const Pair& q : pairs)
+      likelihood += q.left ? std::log(std::max(-std::expm1(-rate * q.dt), 1e-300)) : -rate * q.dt;
+    if (likelihood > best) {
+      best = likelihood;
+      hazard = rate;
+    }
+  }
+  Departure d;
+  d.wait = std::numbers::ln2 / hazard;
+
+  // the turn carried on: the direction the robot left in, best predicted
+  double best_error = std::numeric_limits<double>::infinity();
+  for (double turn = 0.0; turn <= kMostDepartureTurn + 1e-9; turn += kDepartureTurnStep) {
+    double error = 0.0;
+    for (const Pair& q : pairs)
+      if (q.left)
+        error += std::abs(std::remainder(std::atan2(q.dy, q.dx) - q.theta - q.turn * turn,
+                                         2.0 * std::numbers::pi));
+    if (error < best_error) {
+      best_error = error;
+      d.turn = turn;
+    }
+  }
+
+  // the speed along that heading once it leaves: the fraction of the cruise speed that predicts
+  // the second positions best
+  best_error = std::numeric_limits<double>::infinity();
+  double share = 0.0;
+  for (double f = 0.0; f <= kMostDepartureShare + 1e-9; f += kDepartureShareStep) {
+    double error = 0.0;
+    for (const Pair& q : pairs) {
+      const double heading = q.theta + q.turn * d.turn;
+      const double along = f * cruise * std::max(0.0, q.dt - d.wait);
+      error += std::hypot(q.dx - along * std::cos(heading), q.dy - along * std::sin(heading));
+    }
+    if (error < best_error - 1e-12) {  // ties stay with the slower (staying first)
+      best_error = error;
+      share = f;
+    }
+  }
+  if (share <= 0.0) return std::nullopt;
+  d.speed = share * cruise;
+  return d;
 }
 
 double SpeedProfile::position_jitter(const PssParams& p) const {
@@ -413,6 +495,14 @@ void PssPredictor::begin(const SyncMessage& m) {
       value_function_.reset();
     }
   }
+  // standing at its goal: it leaves that stop as the stream has shown robots leave them
+  departure_.reset();
+  departure_from_.reset();
+  if (params_.depart && goal_ && std::abs(m.v) < params_.driving_speed &&
+      (Eigen::Vector2d(m.pose.x, m.pose.y) - *goal_).norm() <= kJitterMost) {
+    departure_ = profile_.departure(cruise_, params_);
+    if (departure_) departure_heading_ = m.pose.theta + m.omega * departure_->turn;
+  }
   // no goal: keep the sync's heading at the sync's speed
   if (!goal_) {
     heading_ = Eigen::Vector2d(std::cos(m.pose.theta), std::sin(m.pose.theta));
@@ -427,6 +517,11 @@ std::optional<Eigen::Vector2d> PssPredictor::next_target(const Eigen::Vector2d& 
         params_.follow ? std::optional<double>(params_.follow_lookahead) : std::nullopt;
     if (auto t = planner_.target(*value_function_, p, lookahead)) return t;
     return goal_;  // no path from here: head for the goal, the window keeps it clear
+  }
+  if (heading_ && departure_from_) {
+    // leaving a stop: the ray from it along the heading it leaves in, pursued
+    const double along = std::max(0.0, (p - *departure_from_).dot(*heading_));
+    return *departure_from_ + (along + params_.follow_lookahead) * *heading_;
   }
   if (heading_) return p + kFarAway * *heading_;
   return std::nullopt;
@@ -472,12 +567,26 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   const DriveLimits& lim = limits();
   const Eigen::Vector2d p(s.pose.x, s.pose.y);
 
-  // at the goal it stops and stays
+  // at the goal it stops and stays, or, at a stop when synced, leaves it when robots leave them:
+  // along the heading it turns to, as without a goal
   if (goal_ && !at_goal_ && (p - *goal_).norm() <= params_.goal_tolerance) at_goal_ = true;
+  if (at_goal_ && departure_ &&
+      static_cast<double>(k) * params_.step >= std::max(departure_->wait, departure_->turn)) {
+    heading_ = Eigen::Vector2d(std::cos(departure_heading_), std::sin(departure_heading_));
+    departure_from_ = p;
+    sync_speed_ = dwa_limits_.v_max = departure_->speed;
+    goal_.reset();
+    value_function_.reset();
+    departure_.reset();
+    at_goal_ = false;
+  }
   if (at_goal_) {
+    // (a robot about to leave turns on as the sync showed it turning, for the time learned)
+    const double t = static_cast<double>(k) * params_.step;
+    const double turn = departure_ && t < departure_->turn ? sync_turn_ : 0.0;
     decision_ = {};
     acc_ = {std::clamp(-s.v / period, -lim.acc_v, lim.acc_v),
-            std::clamp(-s.omega / period, -lim.acc_omega, lim.acc_omega)};
+            std::clamp((turn - s.omega) / period, -lim.acc_omega, lim.acc_omega)};
     return acc_;
   }
 

@@ -1,11 +1,13 @@
 // PSS (paper section 3): around a corner where extrapolation drives into the wall, resyncing
 // mid-rollout, determinism of forward and restarted rollouts, dwelling at the goal, driving on
-// without a goal, and learning the cruise speed from the sync stream.
+// without a goal, learning the cruise speed from the sync stream, and leaving a stop as the
+// stream shows the robot leaving them.
 #include "pss/predictor/pss_predictor.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 
 #include "pss/predictor/extrapolation.hpp"
 #include "pss/predictor/planner.hpp"
@@ -278,6 +280,93 @@ TEST(PssPredictor, LearnsHowLongTheSyncsSpeedPersists) {
     x += 6.0 * v;
   }
   EXPECT_GE(steady.speed_persistence(), 16.0);
+}
+
+// A robot that, at each of its stops, turns at 0.3 rad/s and leaves along the heading 2 s of
+// that turn give it (0.6 rad on), 0.9 m on by the next sync 6 s later; between stops it drives at
+// 0.3 m/s. `leave` sets the direction it leaves in, relative to its heading at the stop, and
+// `turn` its turn rate at the stop.
+std::vector<SyncMessage> stops_and_leaves(
+    int stops, const std::function<double(int)>& leave,
+    const std::function<double(int)>& turn = [](int) { return 0.3; }) {
+  std::vector<SyncMessage> stream;
+  double t = 0.0;
+  for (int i = 0; i < stops; ++i) {
+    const Eigen::Vector2d stop(2.0 + 0.5 * (i % 4), 2.0 + 0.5 * (i % 3));
+    const double theta = 0.4 * i;
+    stream.push_back(sync_at(t, {stop.x(), stop.y(), theta}, 0.0, turn(i), stop));
+    const double heading = theta + leave(i);
+    const Eigen::Vector2d on = stop + 0.9 * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+    stream.push_back(sync_at(t + 6.0, {on.x(), on.y(), heading}, 0.3, 0.0, on));
+    t += 12.0;
+  }
+  return stream;
+}
+
+TEST(SpeedProfile, LearnsHowTheRobotLeavesItsStops) {
+  PssParams params;
+  SpeedProfile profile;
+  for (const auto& m : stops_and_leaves(8, [](int) { return 0.6; })) profile.add(m);
+  const auto d = profile.departure(0.3, params);
+  ASSERT_TRUE(d);
+  // every pair left: the stay is a fraction of a second (hazards beyond e^1.85 /s, a stay of
+  // 0.11 s, are as likely as any higher one in double precision)
+  EXPECT_LT(d->wait, 0.2);
+  EXPECT_DOUBLE_EQ(d->turn, 2.0);  // 0.6 rad at 0.3 rad/s, on the grid of turns tried
+  // 0.9 m in the 6 s less the stay: 0.15 m/s, within the grid's step of 5% of the cruise speed
+  EXPECT_NEAR(d->speed, 0.9 / (6.0 - d->wait), 0.5 * 0.05 * 0.3 + 1e-9);
+}
+
+TEST(SpeedProfile, NoDepartureWhenTheRobotStaysOrLeavesAnyWay) {
+  PssParams params;
+  // it never leaves between two syncs: none
+  SpeedProfile staying;
+  double t = 0.0;
+  for (int i = 0; i < 10; ++i)
+    staying.add(sync_at(t += 6.0, {2.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(2.0, 2.0)));
+  EXPECT_FALSE(staying.departure(0.3, params));
+  // it leaves to its left and its right by turns, a little backwards, turning at the stop the
+  // other way: the prediction that errs least is to stay
+  SpeedProfile either;
+  for (const auto& m : stops_and_leaves(
+           8, [](int i) { return i % 2 ? 1.7 : -1.7; }, [](int i) { return i % 2 ? -0.3 : 0.3; }))
+    either.add(m);
+  EXPECT_FALSE(either.departure(0.3, params));
+  // fewer than min_samples pairs have left: none yet
+  SpeedProfile early;
+  for (const auto& m : stops_and_leaves(2, [](int) { return 0.6; })) early.add(m);
+  EXPECT_FALSE(early.departure(0.3, params));
+}
+
+TEST(PssPredictor, LeavesAStopAsTheStreamShowsTheRobotLeavingThem) {
+  const auto world = test::box_room(12.0f, 12.0f);
+  const ValueIterationPlanner planner(*world);
+  PssParams stays;
+  stays.depart = false;
+  PssPredictor p(*world, planner), q(*world, planner, stays);
+  for (const auto& m : stops_and_leaves(8, [](int) { return 0.6; })) {
+    p.sync(m);
+    q.sync(m);
+  }
+  // a new stop in the open, turning as the others did
+  const SyncMessage at_stop = sync_at(200.0, {6.0, 6.0, 0.0}, 0.0, 0.3, Eigen::Vector2d(6.0, 6.0));
+  p.sync(at_stop);
+  q.sync(at_stop);
+  // it turns on the spot for 2 s (0.6 rad) and then leaves along that heading at the learned
+  // 0.15 m/s: 0.6 m in the 4 s left, less the time to accelerate
+  const PredictedState turned = p.predict(202.0);
+  EXPECT_NEAR(turned.pose.theta, 0.6, 0.05);  // 0.05 rad: the turn rate braked within a period
+  EXPECT_LT(std::hypot(turned.pose.x - 6.0, turned.pose.y - 6.0), 0.05);
+  const PredictedState later = p.predict(206.0);
+  const double travelled = std::hypot(later.pose.x - 6.0, later.pose.y - 6.0);
+  EXPECT_GT(travelled, 0.45);
+  EXPECT_LT(travelled, 0.65);
+  // 0.1 rad: the braked turn's overshoot, steered back onto the ray from the stop
+  EXPECT_NEAR(std::atan2(later.pose.y - 6.0, later.pose.x - 6.0), 0.6, 0.1);
+  // without departures it stays where it is, its turn braked
+  const PredictedState stayed = q.predict(206.0);
+  EXPECT_LT(std::hypot(stayed.pose.x - 6.0, stayed.pose.y - 6.0), 0.05);
+  EXPECT_NEAR(stayed.omega, 0.0, 1e-9);
 }
 
 TEST(PssPredictor, TheSpreadGrowsWithTheGapAndCostsNothingWhenNotAsked) {

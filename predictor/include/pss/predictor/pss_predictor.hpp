@@ -4,7 +4,11 @@
 // it is stepped forward — odometry by the 3.1 scheme every `step` seconds, the proximity sensors
 // ray-traced in the 3D model (3.4), and a decision at the dynamic window's rate (3.2) towards
 // the planner's targets, re-taken as it moves — to any time asked for. Within the tolerance of
-// its goal the robot stops and stays.
+// its goal the robot stops and stays, unless it was standing at its goal when synced and the
+// stream has shown how it leaves its stops (SpeedProfile::departure): then it turns on at the
+// sync's turn rate for the time learned, and once the median stay is over leaves along the
+// heading that turn gives it (the ray from the stop, pursued as the path is, the window keeping it
+// clear) at the speed learned.
 //
 // The decisions: the robot's own motion, bent towards the plan. Right after a sync the robot
 // keeps what it was doing — its speed and turn rate — and hands over to following the plan
@@ -87,6 +91,7 @@ struct PssParams {
   double default_speed_fraction = 0.5;  // of v_max, until the stream has shown driving
   double min_speed_fraction = 0.1;      // learned limits stay above these fractions of the
   double min_turn_fraction = 0.25;      // data sheet's v_max and omega_max
+  bool depart = true;                   // a robot at a stop leaves it as the stream has shown
   // the spread
   int ensemble = 8;              // rollouts besides the main one
   double parameter_sigma = 0.3;  // relative spread of the members' learned parameters
@@ -124,6 +129,21 @@ class SpeedProfile {
   // (cruise / 2)^2 until there are min_samples of them.
   double travel_residual(bool standing, double cruise, double tau, const PssParams& p) const;
 
+  // How a robot that stands at its goal leaves that stop, from the consecutive syncs whose first
+  // stands within `goal_tolerance` of its goal: the median time it stays (the hazard of leaving
+  // that best explains which pairs had moved apart, assumed constant), the time its turn rate
+  // carries on before it leaves along its heading (that best predicting the direction of those
+  // that left), and the speed along it that best predicts all those pairs' second positions (a
+  // fraction of the cruise speed: where it is unsure which way the robot goes, the prediction
+  // that errs least stays nearer the stop). None while fewer than min_samples pairs have left,
+  // or when staying predicts best.
+  struct Departure {
+    double wait = 0.0;   // s after a sync at the stop
+    double turn = 0.0;   // s of the sync's turn rate that the heading it leaves along includes
+    double speed = 0.0;  // m/s
+  };
+  std::optional<Departure> departure(double cruise, const PssParams& p) const;
+
   // The jitter of the reported position: from consecutive syncs that both stand, whose
   // positions differ by two localisation errors, the 1-sigma error per axis (m); 0 until
   // there are min_samples of them.
@@ -131,7 +151,9 @@ class SpeedProfile {
 
  private:
   struct Seen {
-    double stamp, x, y, v, omega;
+    double stamp, x, y, v, omega;  // |v| and |omega|
+    double theta, turn;            // the heading and the signed turn rate
+    double to_goal;                // m from the goal (infinite without one)
   };
   // the distance the speed model expects in dt from speed v0
   static double expected_travel(double v0, double dt, double cruise, double tau);
@@ -237,9 +259,13 @@ class PssPredictor : public RolloutPredictor {
   DwaDecision decision_;
   Acceleration acc_;
   double sync_speed_ = 0.0, sync_turn_ = 0.0;  // the sync's own motion, within the limits
-  double cruise_ = 0.0, speed_time_ = 0.0;     // learned, for this rollout
-  double residual_ = 0.0;                      // travel residual of this sync's kind, m^2/s^2
-  double jitter_ = 0.0;                        // of the reported positions, m
+  // a sync at a stop: when the robot leaves it, along which heading, how fast
+  std::optional<SpeedProfile::Departure> departure_;
+  double departure_heading_ = 0.0;
+  std::optional<Eigen::Vector2d> departure_from_;  // the stop it left
+  double cruise_ = 0.0, speed_time_ = 0.0;         // learned, for this rollout
+  double residual_ = 0.0;                          // travel residual of this sync's kind, m^2/s^2
+  double jitter_ = 0.0;                            // of the reported positions, m
   bool at_goal_ = false;
 };
 
