@@ -34,10 +34,34 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export LSAN_OPTIONS=suppressions=$root/.ci/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export PSS_MODELS_DIR=$root/models
-for t in "${targets[@]}"; do
-  echo "== fuzz $t for ${seconds} s"
+# the targets side by side, as many at once as there are cores (each libFuzzer run is one
+# process on one core); each one's output printed when it ends
+fuzz_one() {
+  local t=$1
   mkdir -p "$build/corpus/$t" "$build/artifacts/$t"
   "$build/tests/fuzz/pss_fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=20 \
     -max_len=65536 -print_final_stats=1 -artifact_prefix="$build/artifacts/$t/" \
-    "$build/corpus/$t" "$root/tests/fuzz/corpus/$t"
+    "$build/corpus/$t" "$root/tests/fuzz/corpus/$t" >"$build/fuzz-$t.log" 2>&1
+}
+failed=()
+pending=("${targets[@]}")
+declare -A running=()
+while ((${#pending[@]} > 0 || ${#running[@]} > 0)); do
+  while ((${#pending[@]} > 0 && ${#running[@]} < $(nproc))); do
+    t=${pending[0]}
+    pending=("${pending[@]:1}")
+    echo "== fuzz $t for ${seconds} s"
+    fuzz_one "$t" &
+    running[$!]=$t
+  done
+  wait -n -p done_pid && status=0 || status=$?
+  t=${running[$done_pid]}
+  unset "running[$done_pid]"
+  echo "== fuzz $t: exit $status"
+  cat "$build/fuzz-$t.log"
+  ((status == 0)) || failed+=("$t")
 done
+if ((${#failed[@]} > 0)); then
+  echo "fuzz.sh: ${failed[*]} failed (inputs under $build/artifacts/)" >&2
+  exit 1
+fi
