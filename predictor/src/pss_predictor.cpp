@@ -209,15 +209,15 @@ std::optional<SpeedProfile::Departure> SpeedProfile::departure(double cruise,
     }
   }
 
-  // the speed along that heading once it leaves: the fraction of the cruise speed that predicts
-  // the second positions best
+  // the speed along that heading once it leaves (when the stay and the turn are over, as the
+  // rollout leaves): the fraction of the cruise speed that predicts the second positions best
   best_error = std::numeric_limits<double>::infinity();
   double share = 0.0;
   for (double f = 0.0; f <= kMostDepartureShare + 1e-9; f += kDepartureShareStep) {
     double error = 0.0;
     for (const Pair& q : pairs) {
       const double heading = q.theta + q.turn * d.turn;
-      const double along = f * cruise * std::max(0.0, q.dt - d.wait);
+      const double along = f * cruise * std::max(0.0, q.dt - std::max(d.wait, d.turn));
       error += std::hypot(q.dx - along * std::cos(heading), q.dy - along * std::sin(heading));
     }
     if (error < best_error - 1e-12) {  // ties stay with the slower (staying first)

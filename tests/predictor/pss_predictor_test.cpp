@@ -313,8 +313,9 @@ TEST(SpeedProfile, LearnsHowTheRobotLeavesItsStops) {
   // 0.11 s, are as likely as any higher one in double precision)
   EXPECT_LT(d->wait, 0.2);
   EXPECT_DOUBLE_EQ(d->turn, 2.0);  // 0.6 rad at 0.3 rad/s, on the grid of turns tried
-  // 0.9 m in the 6 s less the stay: 0.15 m/s, within the grid's step of 5% of the cruise speed
-  EXPECT_NEAR(d->speed, 0.9 / (6.0 - d->wait), 0.5 * 0.05 * 0.3 + 1e-9);
+  // 0.9 m in the 6 s less the turn (longer than the stay): 0.225 m/s, within half the grid's
+  // step of 5% of the cruise speed
+  EXPECT_NEAR(d->speed, 0.9 / (6.0 - 2.0), 0.5 * 0.05 * 0.3 + 1e-9);
 }
 
 TEST(SpeedProfile, NoDepartureWhenTheRobotStaysOrLeavesAnyWay) {
@@ -353,14 +354,14 @@ TEST(PssPredictor, LeavesAStopAsTheStreamShowsTheRobotLeavingThem) {
   p.sync(at_stop);
   q.sync(at_stop);
   // it turns on the spot for 2 s (0.6 rad) and then leaves along that heading at the learned
-  // 0.15 m/s: 0.6 m in the 4 s left, less the time to accelerate
+  // 0.225 m/s: 0.9 m in the 4 s left, less the time to accelerate
   const PredictedState turned = p.predict(202.0);
   EXPECT_NEAR(turned.pose.theta, 0.6, 0.05);  // 0.05 rad: the turn rate braked within a period
   EXPECT_LT(std::hypot(turned.pose.x - 6.0, turned.pose.y - 6.0), 0.05);
   const PredictedState later = p.predict(206.0);
   const double travelled = std::hypot(later.pose.x - 6.0, later.pose.y - 6.0);
-  EXPECT_GT(travelled, 0.45);
-  EXPECT_LT(travelled, 0.65);
+  EXPECT_GT(travelled, 0.7);
+  EXPECT_LT(travelled, 0.9);
   // 0.1 rad: the braked turn's overshoot, steered back onto the ray from the stop
   EXPECT_NEAR(std::atan2(later.pose.y - 6.0, later.pose.x - 6.0), 0.6, 0.1);
   // without departures it stays where it is, its turn braked
