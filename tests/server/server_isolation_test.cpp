@@ -99,14 +99,25 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
     }
   });
 
-  // A's syncs over HTTP at 10 Hz
+  // A's syncs at 10 Hz over HTTP and at 10 Hz over UDP, by turns 50 ms apart from one poster, so
+  // that each is newer than the one before (two posters would race, a UDP sync now and then
+  // overtaking an HTTP one stamped before it); a UDP one is timed from sending until the service
+  // has taken it
   threads.emplace_back([&] {
     httplib::Client c("127.0.0.1", port);
+    const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<std::uint16_t>(udp.port()));
+    ::inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
+    const auto taken = [&] {
+      return metrics.syncs("udp", SyncOutcome::accepted) + metrics.syncs("udp", SyncOutcome::stale);
+    };
     while (!stop) {
       const double stamp = service.now();
-      const auto t0 = Clock::now();
+      auto t0 = Clock::now();
       auto r = c.Post("/api/v1/robots/a/sync", sync_body(stamp, 3.0), "application/json");
-      const double dt = since(t0);
+      double dt = since(t0);
       a_stamp = stamp;
       if (!r || r->status != 200) ++errors;
       if (r && r->body.find("\"accepted\":true") != std::string::npos) ++http_accepted;
@@ -114,34 +125,20 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
         const std::lock_guard lock(mutex);
         a_http_syncs.push_back(dt);
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  });
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
 
-  // A's syncs over UDP at 10 Hz: from sending until the service has taken it (accepted, or
-  // stale when an HTTP one with a later stamp overtook it)
-  threads.emplace_back([&] {
-    const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons(static_cast<std::uint16_t>(udp.port()));
-    ::inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
-    while (!stop) {
-      const auto taken = [&] {
-        return metrics.syncs("udp", SyncOutcome::accepted) +
-               metrics.syncs("udp", SyncOutcome::stale);
-      };
       const std::uint64_t before = taken();
-      const std::string d = sync_body(service.now() + 0.001, 3.0, R"(, "robot": "a")");
-      const auto t0 = Clock::now();
+      const std::string d = sync_body(service.now(), 3.0, R"(, "robot": "a")");
+      t0 = Clock::now();
       ::sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
       while (taken() == before && since(t0) < 5.0)
         std::this_thread::sleep_for(std::chrono::microseconds(200));
+      dt = since(t0);
       {
         const std::lock_guard lock(mutex);
-        a_udp_syncs.push_back(since(t0));
+        a_udp_syncs.push_back(dt);
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ::close(fd);
   });
@@ -160,8 +157,9 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
       viewer_answers.load(), 1000 * b99, b_states.size(), 1000 * http99, a_http_syncs.size(),
       1000 * udp99, a_udp_syncs.size());
   EXPECT_EQ(errors.load(), 0);
-  // nearly all were newer than the newest (a UDP one may overtake an HTTP one now and then)
-  EXPECT_GE(http_accepted.load(), static_cast<int>(a_http_syncs.size()) * 9 / 10);
+  // each was newer than the one before it: all accepted (a datagram may still be lost on a
+  // loaded loopback: 9 in 10 for UDP)
+  EXPECT_EQ(http_accepted.load(), static_cast<int>(a_http_syncs.size()));
   EXPECT_GE(metrics.syncs("udp", SyncOutcome::accepted), a_udp_syncs.size() * 9 / 10);
   EXPECT_GE(viewer_answers.load(), 2);       // A's viewers were served (and kept a core busy)
   EXPECT_LE(viewer_answers.load(), 12 * 8);  // and their answers were long ones
