@@ -569,9 +569,9 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
 
   // at the goal it stops and stays, or, at a stop when synced, leaves it when robots leave them:
   // along the heading it turns to, as without a goal
+  const double t = static_cast<double>(k) * params_.step;
   if (goal_ && !at_goal_ && (p - *goal_).norm() <= params_.goal_tolerance) at_goal_ = true;
-  if (at_goal_ && departure_ &&
-      static_cast<double>(k) * params_.step >= std::max(departure_->wait, departure_->turn)) {
+  if (at_goal_ && departure_ && t >= std::max(departure_->wait, departure_->turn)) {
     heading_ = Eigen::Vector2d(std::cos(departure_heading_), std::sin(departure_heading_));
     departure_from_ = p;
     sync_speed_ = dwa_limits_.v_max = departure_->speed;
@@ -582,7 +582,6 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   }
   if (at_goal_) {
     // (a robot about to leave turns on as the sync showed it turning, for the time learned)
-    const double t = static_cast<double>(k) * params_.step;
     const double turn = departure_ && t < departure_->turn ? sync_turn_ : 0.0;
     decision_ = {};
     acc_ = {std::clamp(-s.v / period, -lim.acc_v, lim.acc_v),

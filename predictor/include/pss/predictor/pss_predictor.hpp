@@ -6,9 +6,9 @@
 // the planner's targets, re-taken as it moves — to any time asked for. Within the tolerance of
 // its goal the robot stops and stays, unless it was standing at its goal when synced and the
 // stream has shown how it leaves its stops (SpeedProfile::departure): then it turns on at the
-// sync's turn rate for the time learned, and once the median stay is over leaves along the
-// heading that turn gives it (the ray from the stop, pursued as the path is, the window keeping it
-// clear) at the speed learned.
+// sync's turn rate for the time learned, and once that turn and the median stay are over leaves
+// along the heading the turn gives it (the ray from the stop, pursued as the path is, the window
+// keeping it clear) at the speed learned.
 //
 // The decisions: the robot's own motion, bent towards the plan. Right after a sync the robot
 // keeps what it was doing — its speed and turn rate — and hands over to following the plan
@@ -130,7 +130,7 @@ class SpeedProfile {
   double travel_residual(bool standing, double cruise, double tau, const PssParams& p) const;
 
   // How a robot that stands at its goal leaves that stop, from the consecutive syncs whose first
-  // stands within `goal_tolerance` of its goal: the median time it stays (the hazard of leaving
+  // stands within 0.3 m of its goal: the median time it stays (the hazard of leaving
   // that best explains which pairs had moved apart, assumed constant), the time its turn rate
   // carries on before it leaves along its heading (that best predicting the direction of those
   // that left), and the speed along it that best predicts all those pairs' second positions (a
