@@ -14,10 +14,25 @@ include(CTest)
 option(PSS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PSS_BUILD_BENCHMARKS "Build the pss_bench target" ON)
 option(PSS_FUZZ "Build the libFuzzer targets (clang; see scripts/fuzz.sh)" OFF)
+# Unity builds: each target's sources compiled in batches of up to 8 in one compiler run, so that
+# the heavy headers nearly every test and server file includes (cpp-httplib, nlohmann-json,
+# GoogleTest) are parsed, and their templates instantiated, once per batch instead of once per
+# file: a clean build of everything takes 3.8 instead of 9.5 minutes on 2 cores.
+# -DPSS_UNITY_BUILD=OFF compiles file by file (quicker rebuilds after editing one file).
+option(PSS_UNITY_BUILD "Compile each target's sources in batches (faster clean builds)" ON)
+if(PSS_UNITY_BUILD AND NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+endif()
 
 # one place for warnings and sanitizer flags, applied to every target of the project
 add_library(pss_options INTERFACE)
 target_compile_options(pss_options INTERFACE -Wall -Wextra -Wpedantic)
+if(CMAKE_UNITY_BUILD)
+  # GCC warns when a class of a file that is not the compiler's main file has a field of a type
+  # in an anonymous namespace, as such a file is usually a header included by several sources;
+  # in a unity batch each source is included exactly once, so the warning has no case to guard
+  target_compile_options(pss_options INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
+endif()
 if(PSS_SANITIZE)
   target_compile_options(pss_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                -fno-sanitize-recover=undefined)
@@ -100,6 +115,24 @@ if(BUILD_TESTING)
 elseif(PSS_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+
+# In a unity batch a file that includes cpp-httplib (and through it <resolv.h>, which defines
+# `_res` as a macro) can come before one that includes Eigen, whose headers name parameters
+# `_res`: every file of a batch starts with that macro undefined, as it does when compiled alone.
+function(pss_unity_sources_start_clean dir)
+  get_property(targets DIRECTORY "${dir}" PROPERTY BUILDSYSTEM_TARGETS)
+  foreach(target IN LISTS targets)
+    get_target_property(type ${target} TYPE)
+    if(NOT type STREQUAL "INTERFACE_LIBRARY" AND NOT type STREQUAL "UTILITY")
+      set_property(TARGET ${target} PROPERTY UNITY_BUILD_CODE_BEFORE_INCLUDE "#undef _res")
+    endif()
+  endforeach()
+  get_property(subdirs DIRECTORY "${dir}" PROPERTY SUBDIRECTORIES)
+  foreach(subdir IN LISTS subdirs)
+    pss_unity_sources_start_clean("${subdir}")
+  endforeach()
+endfunction()
+pss_unity_sources_start_clean("${CMAKE_CURRENT_SOURCE_DIR}")
 
 # install: pss, the bundled models and samples (PREFIX/share/pss, where an installed pss looks),
 # the systemd unit and an example of its environment file

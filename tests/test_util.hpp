@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "pss/predictor/sync_message.hpp"
 #include "pss/predictor/world.hpp"
 #include "test_paths.hpp"
 
@@ -28,6 +30,27 @@ inline std::unique_ptr<World> box_room(float sx, float sy, float height = 2.0f,
   return std::make_unique<World>("box", std::move(mesh),
                                  std::vector<Material>{plaster_material(), floor},
                                  load_robot(models_dir() / "b21" / "b21.json"));
+}
+
+// the stamps of `ms`, in their order
+inline std::vector<double> stamps_of(const std::vector<SyncMessage>& ms) {
+  std::vector<double> out;
+  for (const auto& m : ms) out.push_back(m.stamp);
+  return out;
+}
+
+// The bundled office, loaded once per process (benchmarks and tests that only read it).
+inline const World& office() {
+  static const std::unique_ptr<World> world = World::load(office_manifest());
+  return *world;
+}
+
+// The Willow Garage map of ../shared/data/willow (1165 x 945 cells at 5 cm), loaded once, or
+// nullptr when that folder is absent.
+inline const World* willow() {
+  static const std::unique_ptr<World> world =
+      willow_yaml().empty() ? nullptr : World::load(willow_yaml());
+  return world.get();
 }
 
 }  // namespace pss::test

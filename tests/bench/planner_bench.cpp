@@ -9,19 +9,8 @@
 namespace pss {
 namespace {
 
-// the Willow Garage map (1165 x 945 cells at 5 cm), or nullptr when ../shared/data is absent
-const World* willow() {
-  static const auto world = [] {
-    const auto path = test::willow_yaml();
-    return path.empty() ? std::unique_ptr<World>{} : World::load(path);
-  }();
-  return world.get();
-}
-
-const World& office() {
-  static const auto world = World::load(test::office_manifest());
-  return *world;
-}
+using test::office;
+using test::willow;
 
 // free cells of the inflated grid, spread over the map: goals and starts of the benchmarks
 std::vector<Eigen::Vector2d> free_points(const ValueIterationPlanner& planner, int count) {

@@ -10,10 +10,7 @@
 namespace pss {
 namespace {
 
-const World& office() {
-  static const auto world = World::load(test::office_manifest());
-  return *world;
-}
+using test::office;
 
 // one full B21 scan: two 361-beam lasers and 24 sonar cones, with noise and reflections
 void BM_ScanOffice(benchmark::State& state) {

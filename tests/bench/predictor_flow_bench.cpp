@@ -25,18 +25,12 @@
 #include "pss/predictor/rng.hpp"
 #include "pss/predictor/sensors.hpp"
 #include "pss/predictor/world.hpp"
+#include "test_util.hpp"
 
 namespace pss {
 namespace {
 
-std::filesystem::path office_manifest() {
-  return std::filesystem::path(PSS_MODELS_DIR) / "office" / "world.json";
-}
-
-const World& office() {
-  static const auto world = World::load(office_manifest());
-  return *world;
-}
+using test::office;
 
 SyncMessage sync_at(double stamp, const RobotState& s, std::optional<Eigen::Vector2d> goal) {
   SyncMessage m;

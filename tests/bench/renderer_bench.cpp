@@ -15,16 +15,8 @@
 namespace pss {
 namespace {
 
-const World& office() {
-  static const auto world = World::load(test::office_manifest());
-  return *world;
-}
-
-const World* willow() {
-  static const auto world =
-      test::willow_yaml().empty() ? nullptr : World::load(test::willow_yaml());
-  return world.get();
-}
+using test::office;
+using test::willow;
 
 // one renderer per backend and sample count for the whole run (contexts are expensive to create)
 Renderer* renderer(GlBackend backend, int samples = RendererOptions{}.samples) {

@@ -9,9 +9,8 @@
 namespace pss {
 namespace {
 
+using test::office_world;
 using test::run_pss;
-
-const std::string office = test::office_manifest().string();
 
 TEST(Cli, HelpListsEverySubcommandAtTheStartOfALine) {
   const auto r = run_pss("--help");
@@ -24,7 +23,7 @@ TEST(Cli, UnknownCommandAndOptionsAreOneLineErrors) {
   auto r = run_pss("frobnicate");
   EXPECT_NE(r.code, 0);
   EXPECT_EQ(test::line_count(r.err), 1) << r.err;
-  r = run_pss("scan --world " + office + " --pose 1,1,0 --bogus 3");
+  r = run_pss("scan --world " + office_world() + " --pose 1,1,0 --bogus 3");
   EXPECT_NE(r.code, 0);
   EXPECT_EQ(r.err, "pss scan: unknown option --bogus (see --help)\n");
 }
@@ -34,7 +33,7 @@ TEST(CliScan, PrintsLasersAndSonarsAsJson) {
   const Pose2 s = *world->start();
   const std::string pose =
       std::to_string(s.x) + "," + std::to_string(s.y) + "," + std::to_string(s.theta);
-  const auto r = run_pss("scan --world " + office + " --pose " + pose + " --seed 7");
+  const auto r = run_pss("scan --world " + office_world() + " --pose " + pose + " --seed 7");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["lasers"].size(), 2u);
@@ -49,8 +48,8 @@ TEST(CliScan, PrintsLasersAndSonarsAsJson) {
     EXPECT_TRUE(sonar["pose"].contains("theta"));
   }
   // deterministic for a seed, different for another
-  EXPECT_EQ(run_pss("scan --world " + office + " --pose " + pose + " --seed 7").out, r.out);
-  EXPECT_NE(run_pss("scan --world " + office + " --pose " + pose + " --seed 8").out, r.out);
+  EXPECT_EQ(run_pss("scan --world " + office_world() + " --pose " + pose + " --seed 7").out, r.out);
+  EXPECT_NE(run_pss("scan --world " + office_world() + " --pose " + pose + " --seed 8").out, r.out);
 }
 
 TEST(CliScan, NoiseOffIsIdeal) {
@@ -58,14 +57,16 @@ TEST(CliScan, NoiseOffIsIdeal) {
   const Pose2 s = *world->start();
   const std::string pose =
       std::to_string(s.x) + "," + std::to_string(s.y) + "," + std::to_string(s.theta);
-  const auto a = run_pss("scan --world " + office + " --pose " + pose + " --noise off --seed 1");
-  const auto b = run_pss("scan --world " + office + " --pose " + pose + " --noise off --seed 2");
+  const auto a =
+      run_pss("scan --world " + office_world() + " --pose " + pose + " --noise off --seed 1");
+  const auto b =
+      run_pss("scan --world " + office_world() + " --pose " + pose + " --noise off --seed 2");
   ASSERT_EQ(a.code, 0) << a.err;
   EXPECT_EQ(a.out, b.out);  // the seed does not matter without noise
 }
 
 TEST(CliScan, BadInputIsOneLineAndNonZero) {
-  const std::string w = " --world " + office;
+  const std::string w = " --world " + office_world();
   const std::string willow = test::willow_yaml().string();
   struct Case {
     std::string args;
@@ -99,8 +100,8 @@ TEST(CliScan, PoseInsideAWallIsAnError) {
     for (int x = 0; x < g.width(); ++x) {
       if (!g.occupied({x, y})) continue;
       const auto c = g.center_of({x, y});
-      const auto r = run_pss("scan --world " + office + " --pose " + std::to_string(c.x()) + "," +
-                             std::to_string(c.y()) + ",0");
+      const auto r = run_pss("scan --world " + office_world() + " --pose " + std::to_string(c.x()) +
+                             "," + std::to_string(c.y()) + ",0");
       EXPECT_EQ(r.code, 1);
       EXPECT_NE(r.err.find("inside an obstacle"), std::string::npos) << r.err;
       return;

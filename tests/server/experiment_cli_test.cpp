@@ -14,10 +14,9 @@ namespace pss {
 namespace {
 
 namespace fs = std::filesystem;
+using test::office_world;
 using test::read_jsonl;
 using test::run_pss;
-
-const std::string office = test::office_manifest().string();
 
 const char* kTour = R"({"start":{"x":2.5,"y":0,"theta":0},"goals":[{"x":11.25,"y":3.72,"dwell":2},
                         {"x":15.75,"y":-3.72,"dwell":2}]})";
@@ -26,7 +25,7 @@ TEST(CliSimulate, WritesTruthAndSyncs) {
   const auto mission = fs::path(test::write_file("sim_tour.json", kTour));
   const fs::path out = test::output_dir() / "sim_out";
   fs::remove_all(out);
-  const auto r = run_pss("simulate --world " + office + " --mission " + mission.string() +
+  const auto r = run_pss("simulate --world " + office_world() + " --mission " + mission.string() +
                          " --seed 2 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const auto summary = nlohmann::json::parse(r.out);
@@ -37,7 +36,7 @@ TEST(CliSimulate, WritesTruthAndSyncs) {
   for (const char* key : {"t", "x", "y", "theta", "v", "omega"})
     EXPECT_TRUE(truth[0].contains(key)) << key;
   // the syncs are in the format pss predict reads: it replays them
-  const auto p = run_pss("predict --world " + office + " --syncs " +
+  const auto p = run_pss("predict --world " + office_world() + " --syncs " +
                          (out / "syncs.jsonl").string() + " --times 1:3:1 --predictor pss");
   EXPECT_EQ(p.code, 0) << p.err;
   EXPECT_EQ(test::line_count(p.out), 3);
@@ -47,7 +46,7 @@ TEST(CliExperiment, WritesResultsThatTheRunFilesReproduce) {
   const auto mission = fs::path(test::write_file("exp_tour.json", kTour));
   const fs::path out = test::output_dir() / "exp_out";
   fs::remove_all(out);
-  const auto r = run_pss("experiment --world " + office + " --mission " + mission.string() +
+  const auto r = run_pss("experiment --world " + office_world() + " --mission " + mission.string() +
                          " --runs 2 --people 1 --no-plots --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(out / "results.json");
@@ -110,18 +109,18 @@ TEST(CliExperiment, BadMissionsAreOneLineErrors) {
     const auto mission = fs::path(test::write_file("bad_mission.json", c.mission));
     for (const char* command : {"experiment", "simulate"}) {
       const std::string runs = std::string(command) == "experiment" ? " --runs 1" : "";
-      const auto r = run_pss(std::string(command) + " --world " + office + " --mission " +
+      const auto r = run_pss(std::string(command) + " --world " + office_world() + " --mission " +
                              mission.string() + runs + " --out " + out.string());
       EXPECT_EQ(r.code, 1) << c.mission;
       EXPECT_EQ(test::line_count(r.err), 1) << r.err;
       EXPECT_NE(r.err.find(c.expected), std::string::npos) << r.err;
     }
   }
-  const auto r = run_pss("experiment --world " + office + " --mission /nonexistent.json --out " +
-                         out.string());
+  const auto r = run_pss("experiment --world " + office_world() +
+                         " --mission /nonexistent.json --out " + out.string());
   EXPECT_EQ(r.code, 1);
-  const auto loss =
-      run_pss("experiment --world " + office + " --mission x --loss 1 --out " + out.string());
+  const auto loss = run_pss("experiment --world " + office_world() +
+                            " --mission x --loss 1 --out " + out.string());
   EXPECT_NE(loss.err.find("--loss must lie in [0, 1)"), std::string::npos) << loss.err;
 }
 

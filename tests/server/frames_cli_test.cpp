@@ -19,10 +19,10 @@ namespace pss {
 namespace {
 
 using nlohmann::json;
+using test::lines_of;
+using test::office_world;
 using test::run_pss;
 using test::write_file;
-
-const std::string office = test::office_manifest().string();
 
 std::filesystem::path fresh_dir(const std::string& name) {
   const auto dir = test::output_dir() / name;
@@ -62,13 +62,6 @@ json read_json(const std::filesystem::path& path) {
   return json::parse(in);
 }
 
-std::vector<json> lines_of(const std::string& out) {
-  std::vector<json> lines;
-  std::istringstream in(out);
-  for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
-  return lines;
-}
-
 TEST(FramesCli, Help) {
   const auto r = run_pss("frames --help");
   EXPECT_EQ(r.code, 0);
@@ -83,8 +76,8 @@ TEST(FramesCli, WritesTheFigureWithTruthAndPredictorPoses) {
   const std::string truth = write_file("frames_truth.jsonl", straight_truth());
   const std::string syncs = write_file("frames_syncs.jsonl", straight_syncs({0.0, 4.0, 8.0}));
   const auto dir = fresh_dir("frames_straight");
-  const auto r = run_pss("frames --world " + office + " --truth " + truth + " --syncs " + syncs +
-                         " --every 2 --width 160 --height 120 --out " + dir.string());
+  const auto r = run_pss("frames --world " + office_world() + " --truth " + truth + " --syncs " +
+                         syncs + " --every 2 --width 160 --height 120 --out " + dir.string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;
   const json summary = json::parse(r.out);
@@ -113,7 +106,7 @@ TEST(FramesCli, WritesTheFigureWithTruthAndPredictorPoses) {
   ASSERT_TRUE(frames.is_array());
   ASSERT_EQ(frames.size(), 6u);
   for (const char* kind : {"extrapolation", "pss"}) {
-    const auto p = run_pss("predict --world " + office + " --syncs " + syncs +
+    const auto p = run_pss("predict --world " + office_world() + " --syncs " + syncs +
                            " --times 0:10:2 --predictor " + kind);
     ASSERT_EQ(p.code, 0) << p.err;
     const auto predicted = lines_of(p.out);
@@ -152,7 +145,7 @@ TEST(FramesCli, InterpolatesTheTruthBetweenSamplesByTheShortestTurn) {
   const std::string syncs = write_file("frames_turn_syncs.jsonl", straight_syncs({0.0}));
   const auto dir = fresh_dir("frames_turn");
   const auto r =
-      run_pss("frames --world " + office + " --truth " + truth + " --syncs " + syncs +
+      run_pss("frames --world " + office_world() + " --truth " + truth + " --syncs " + syncs +
               " --from 0.25 --to 0.75 --every 0.25 --width 32 --height 24 --out " + dir.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const json frames = read_json(dir / "frames.json");
@@ -176,8 +169,9 @@ TEST(FramesCli, TimesBeforeTheFirstSyncHaveNullPredictions) {
   const std::string truth = write_file("frames_late_truth.jsonl", straight_truth());
   const std::string syncs = write_file("frames_late_syncs.jsonl", straight_syncs({4.0, 8.0}));
   const auto dir = fresh_dir("frames_late");
-  const auto r = run_pss("frames --world " + office + " --truth " + truth + " --syncs " + syncs +
-                         " --to 4 --width 32 --height 24 --camera follow --out " + dir.string());
+  const auto r =
+      run_pss("frames --world " + office_world() + " --truth " + truth + " --syncs " + syncs +
+              " --to 4 --width 32 --height 24 --camera follow --out " + dir.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const json frames = read_json(dir / "frames.json");
   ASSERT_EQ(frames.size(), 3u);  // 0, 2, 4
@@ -218,7 +212,8 @@ TEST(FramesCli, BadInputIsOneLineAndAFailedExit) {
                                      "\n");
   const std::string out = (test::output_dir() / "frames_err_out").string();
   const auto base = [&](const std::string& truth_path, const std::string& syncs_path) {
-    return "frames --world " + office + " --truth " + truth_path + " --syncs " + syncs_path + " ";
+    return "frames --world " + office_world() + " --truth " + truth_path + " --syncs " +
+           syncs_path + " ";
   };
   const std::string ok = base(truth, syncs);
   const struct {

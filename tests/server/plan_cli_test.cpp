@@ -12,11 +12,8 @@
 namespace pss {
 namespace {
 
+using test::office_world;
 using test::run_pss;
-
-std::string office() {
-  return test::office_manifest().string();
-}
 
 // the start pose of the bundled office, as "X,Y"
 std::string office_start() {
@@ -29,7 +26,7 @@ TEST(CliPlan, PrintsAPathFromStartToGoal) {
   const double x = world->start()->x, y = world->start()->y;
   const std::string from = std::to_string(x) + "," + std::to_string(y);
   const std::string to = std::to_string(x + 4.0) + "," + std::to_string(y);
-  const auto r = run_pss("plan --world " + office() + " --from " + from + " --to " + to);
+  const auto r = run_pss("plan --world " + office_world() + " --from " + from + " --to " + to);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(test::line_count(r.out), 1);
   EXPECT_EQ(r.out.rfind("{\"reachable\":true,\"length\":", 0), 0u)
@@ -49,7 +46,8 @@ TEST(CliPlan, PrintsAPathFromStartToGoal) {
                          path[k][1].get<double>() - path[k - 1][1].get<double>());
   EXPECT_NEAR(j["length"].get<double>(), length, 1e-9);  // the JSON round-trips doubles
   // the same input gives the same output
-  EXPECT_EQ(run_pss("plan --world " + office() + " --from " + from + " --to " + to).out, r.out);
+  EXPECT_EQ(run_pss("plan --world " + office_world() + " --from " + from + " --to " + to).out,
+            r.out);
 }
 
 // A ROS map of a 4 m x 3 m room with a closed box (2.5 .. 3.55 m x 0.75 .. 2.25 m) inside.
@@ -91,13 +89,13 @@ TEST(CliPlan, BadInputIsOneLineAndNonZero) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {"plan --world " + office() + " --from 1,x --to 2,2", "--from"},
-      {"plan --world " + office() + " --from 1 --to 2,2", "--from"},
-      {"plan --world " + office() + " --from " + start + " --to nan,2", "--to"},
-      {"plan --world " + office() + " --from " + start + " --to 500,2", "--to"},
-      {"plan --world " + office() + " --from -500,2 --to " + start,
+      {"plan --world " + office_world() + " --from 1,x --to 2,2", "--from"},
+      {"plan --world " + office_world() + " --from 1 --to 2,2", "--from"},
+      {"plan --world " + office_world() + " --from " + start + " --to nan,2", "--to"},
+      {"plan --world " + office_world() + " --from " + start + " --to 500,2", "--to"},
+      {"plan --world " + office_world() + " --from -500,2 --to " + start,
        "--from: pose lies outside the world"},
-      {"plan --world " + office() + " --to 2,2", "--from"},
+      {"plan --world " + office_world() + " --to 2,2", "--from"},
       {"plan --world /nonexistent/world.json --from 1,1 --to 2,2", "/nonexistent/world.json"},
   };
   for (const auto& c : cases) {
@@ -120,8 +118,8 @@ TEST(CliPlan, StartInsideAWallIsAnError) {
           world->contains(grid.center_of({x, y}).x(), grid.center_of({x, y}).y()))
         wall = grid.center_of({x, y});
   ASSERT_TRUE(wall.has_value());
-  const auto r = run_pss("plan --world " + office() + " --from " + std::to_string(wall->x()) + "," +
-                         std::to_string(wall->y()) + " --to " + office_start());
+  const auto r = run_pss("plan --world " + office_world() + " --from " + std::to_string(wall->x()) +
+                         "," + std::to_string(wall->y()) + " --to " + office_start());
   EXPECT_NE(r.code, 0);
   EXPECT_EQ(test::line_count(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("--from: pose lies inside an obstacle"), std::string::npos) << r.err;
@@ -135,7 +133,7 @@ TEST(CliPlan, ARobotModelReplacesTheWorldsRobot) {
   robot["mesh"] = (test::models_dir() / "b21" / "b21.obj").string();
   const std::string wide = test::write_file("wide_robot.json", robot.dump());
   const std::string args =
-      "plan --world " + office() + " --from " + office_start() + " --to 11.25,3.72";
+      "plan --world " + office_world() + " --from " + office_start() + " --to 11.25,3.72";
   const auto b21 = run_pss(args);
   ASSERT_EQ(b21.code, 0) << b21.err;
   EXPECT_TRUE(nlohmann::json::parse(b21.out)["reachable"].get<bool>());

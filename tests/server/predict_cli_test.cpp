@@ -15,10 +15,10 @@ namespace pss {
 namespace {
 
 using nlohmann::json;
+using test::lines_of;
+using test::office_world;
 using test::run_pss;
 using test::write_file;
-
-const std::string office = test::office_manifest().string();
 
 std::string sync_line(double stamp, double x, double v, double omega,
                       const std::string& robot = "rhino") {
@@ -30,19 +30,12 @@ std::string sync_line(double stamp, double x, double v, double omega,
   return j.dump() + "\n";
 }
 
-std::vector<json> lines_of(const std::string& out) {
-  std::vector<json> lines;
-  std::istringstream in(out);
-  for (std::string line; std::getline(in, line);) lines.push_back(json::parse(line));
-  return lines;
-}
-
 TEST(PredictCli, PrintsOneLinePerQueryInTheDesignFormat) {
   const std::string syncs = write_file(
       "predict_basic.jsonl", sync_line(10.0, 2.5, 0.4, 0.0) + sync_line(16.0, 4.9, 0.4, 0.0));
   for (const char* kind_name : {"pss", "extrapolation", "pursuit"}) {
     const std::string kind = kind_name;
-    const auto r = run_pss("predict --world " + office + " --syncs " + syncs +
+    const auto r = run_pss("predict --world " + office_world() + " --syncs " + syncs +
                            " --times 10:20:0.5 --predictor " + kind);
     ASSERT_EQ(r.code, 0) << r.err;
     const auto lines = lines_of(r.out);
@@ -69,7 +62,7 @@ TEST(PredictCli, PrintsOneLinePerQueryInTheDesignFormat) {
 
 TEST(PredictCli, ExtrapolationIsTheConstantArc) {
   const std::string syncs = write_file("predict_arc.jsonl", sync_line(0.0, 2.5, 0.4, 0.1));
-  const auto r = run_pss("predict --world " + office + " --syncs " + syncs +
+  const auto r = run_pss("predict --world " + office_world() + " --syncs " + syncs +
                          " --times 3:3:1 --predictor extrapolation");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto lines = lines_of(r.out);
@@ -85,7 +78,8 @@ TEST(PredictCli, EchoesUnixTimesExactlyAndSkipsTimesBeforeTheFirstSync) {
   // unsorted on purpose: printed in the order given; the first is before the sync
   const std::string times = write_file(
       "predict_unix_times.txt", "1700000000.1\n# a comment\n\n1700000003.123457\n1700000000.9\n");
-  const auto r = run_pss("predict --world " + office + " --syncs " + syncs + " --times " + times);
+  const auto r =
+      run_pss("predict --world " + office_world() + " --syncs " + syncs + " --times " + times);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto lines = lines_of(r.out);
   ASSERT_EQ(lines.size(), 2u) << r.out;
@@ -98,7 +92,7 @@ TEST(PredictCli, EchoesUnixTimesExactlyAndSkipsTimesBeforeTheFirstSync) {
 TEST(PredictCli, RangeKeepsItsFractionsAtUnixTimes) {
   const std::string syncs =
       write_file("predict_range.jsonl", sync_line(1700000000.0, 2.5, 0.3, 0.0));
-  const auto r = run_pss("predict --world " + office + " --syncs " + syncs +
+  const auto r = run_pss("predict --world " + office_world() + " --syncs " + syncs +
                          " --times 1700000000.1:1700000001.1:0.1 --predictor extrapolation");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto lines = lines_of(r.out);
@@ -112,11 +106,12 @@ TEST(PredictCli, AMalformedLineStopsWithItsNumberUnlessSkipped) {
   const std::string syncs = write_file("predict_bad.jsonl", sync_line(0.0, 2.5, 0.3, 0.0) +
                                                                 "\n{\"stamp\": 6, \"pose\": 3}\n" +
                                                                 sync_line(12.0, 5.0, 0.3, 0.0));
-  auto r = run_pss("predict --world " + office + " --syncs " + syncs + " --times 0:20:1");
+  auto r = run_pss("predict --world " + office_world() + " --syncs " + syncs + " --times 0:20:1");
   EXPECT_EQ(r.code, 1);
   EXPECT_EQ(r.err, "pss predict: " + syncs + ":3: pose: expected an object, got 3\n");
   EXPECT_TRUE(r.out.empty());
-  r = run_pss("predict --world " + office + " --syncs " + syncs + " --times 0:20:1 --skip-invalid");
+  r = run_pss("predict --world " + office_world() + " --syncs " + syncs +
+              " --times 0:20:1 --skip-invalid");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(lines_of(r.out).size(), 21u);
   EXPECT_EQ(r.err, "pss predict: skipped 1 invalid lines of " + syncs + "\n");
@@ -125,27 +120,29 @@ TEST(PredictCli, AMalformedLineStopsWithItsNumberUnlessSkipped) {
 TEST(PredictCli, ChoosesTheRobot) {
   const std::string syncs = write_file(
       "predict_two.jsonl", sync_line(0.0, 2.5, 0.3, 0.0, "a") + sync_line(1.0, 8.0, 0.3, 0.0, "b"));
-  auto r = run_pss("predict --world " + office + " --syncs " + syncs + " --times 0:2:1");
+  auto r = run_pss("predict --world " + office_world() + " --syncs " + syncs + " --times 0:2:1");
   EXPECT_EQ(r.code, 1);
   EXPECT_EQ(r.err, "pss predict: " + syncs +
                        " holds syncs of several robots (a, b): choose one with --robot\n");
-  r = run_pss("predict --world " + office + " --syncs " + syncs + " --times 0:2:1 --robot b");
+  r = run_pss("predict --world " + office_world() + " --syncs " + syncs +
+              " --times 0:2:1 --robot b");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto lines = lines_of(r.out);
   ASSERT_EQ(lines.size(), 2u);  // b's first sync is at 1
   EXPECT_EQ(lines[0]["x"], 8.0);
-  r = run_pss("predict --world " + office + " --syncs " + syncs + " --times 0:2:1 --robot c");
+  r = run_pss("predict --world " + office_world() + " --syncs " + syncs +
+              " --times 0:2:1 --robot c");
   EXPECT_EQ(r.code, 1);
   EXPECT_EQ(test::line_count(r.err), 1) << r.err;
 }
 
 TEST(PredictCli, BadArgumentsAreOneLineErrors) {
   const std::string syncs = write_file("predict_ok.jsonl", sync_line(0.0, 2.5, 0.3, 0.0));
-  const std::string base = "predict --world " + office + " --syncs " + syncs;
+  const std::string base = "predict --world " + office_world() + " --syncs " + syncs;
   for (const std::string& args :
        {base + " --times 0:1:1 --predictor kalman", base + " --times 5:1:1",
         base + " --times 0:1:0", base + " --times 0:1", base + " --times nonexistent.txt",
-        "predict --world " + office + " --syncs /nonexistent.jsonl --times 0:1:1", base}) {
+        "predict --world " + office_world() + " --syncs /nonexistent.jsonl --times 0:1:1", base}) {
     const auto r = run_pss(args);
     EXPECT_EQ(r.code, 1) << args;
     EXPECT_EQ(test::line_count(r.err), 1) << args << ": " << r.err;

@@ -63,6 +63,19 @@ inline std::vector<nlohmann::json> read_jsonl(const std::filesystem::path& p) {
   return out;
 }
 
+// the JSON objects of a command's output, one per line
+inline std::vector<nlohmann::json> lines_of(const std::string& out) {
+  std::vector<nlohmann::json> lines;
+  std::istringstream in(out);
+  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  return lines;
+}
+
+// the bundled office's manifest, as the value of --world
+inline std::string office_world() {
+  return office_manifest().string();
+}
+
 inline int line_count(const std::string& s) {
   int n = 0;
   for (char c : s) n += c == '\n';

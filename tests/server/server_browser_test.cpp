@@ -35,7 +35,7 @@ std::string find_chromium() {
   return {};
 }
 
-std::string sync_body(double stamp, double x, std::uint64_t seq) {
+std::string standing_sync(double stamp, double x, std::uint64_t seq) {
   std::ostringstream s;
   s.precision(17);
   s << R"({"stamp": )" << stamp << R"(, "seq": )" << seq << R"(, "pose": {"x": )" << x
@@ -75,7 +75,8 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
 
   // a robot standing still in the corridor: PSS keeps it where its sync put it
   const double now = service.now();
-  ASSERT_TRUE(service.submit_sync("viewer", sync_body(now, 3.0, 1), std::nullopt, "http").accepted);
+  ASSERT_TRUE(
+      service.submit_sync("viewer", standing_sync(now, 3.0, 1), std::nullopt, "http").accepted);
 
   const auto dir = test::output_dir() / "server_browser";
   std::filesystem::remove_all(dir);
@@ -83,8 +84,8 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
   const std::string base = "http://127.0.0.1:" + std::to_string(port);
   const std::string command = "node " PSS_BROWSER_DIR "/viewer_test.mjs " + chromium + " " +
                               (dir / "profile").string() + " " + base + " " + dir.string() + " '" +
-                              sync_body(now + 1.0, 9.0, 2) + "' '" + sync_body(now + 1.0, 12.0, 1) +
-                              "'";
+                              standing_sync(now + 1.0, 9.0, 2) + "' '" +
+                              standing_sync(now + 1.0, 12.0, 1) + "'";
   FILE* pipe = popen(command.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string output;

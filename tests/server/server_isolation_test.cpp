@@ -37,7 +37,7 @@ double since(Clock::time_point t0) {
 
 // a robot driving along x without a goal: PSS keeps sensing and deciding for as long as it is
 // rolled out (with a goal it would stop there), so an hour ahead costs seconds
-std::string sync_body(double stamp, double x, const std::string& extra = "") {
+std::string driving_sync(double stamp, double x, const std::string& extra = "") {
   std::ostringstream s;
   s.precision(17);
   s << R"({"stamp": )" << stamp << R"(, "pose": {"x": )" << x
@@ -54,10 +54,12 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
   const int port = http.bind("127.0.0.1", 0);
   http.start();
   UdpIntake udp(service, metrics, "127.0.0.1", 0);
-  ASSERT_EQ(service.submit_sync("a", sync_body(service.now(), 3.0), std::nullopt, "http").accepted,
-            true);
-  ASSERT_EQ(service.submit_sync("b", sync_body(service.now(), 5.0), std::nullopt, "http").accepted,
-            true);
+  ASSERT_EQ(
+      service.submit_sync("a", driving_sync(service.now(), 3.0), std::nullopt, "http").accepted,
+      true);
+  ASSERT_EQ(
+      service.submit_sync("b", driving_sync(service.now(), 5.0), std::nullopt, "http").accepted,
+      true);
 
   std::atomic<bool> stop{false};
   std::atomic<int> viewer_answers{0}, errors{0}, http_accepted{0};
@@ -116,7 +118,7 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
     while (!stop) {
       const double stamp = service.now();
       auto t0 = Clock::now();
-      auto r = c.Post("/api/v1/robots/a/sync", sync_body(stamp, 3.0), "application/json");
+      auto r = c.Post("/api/v1/robots/a/sync", driving_sync(stamp, 3.0), "application/json");
       double dt = since(t0);
       a_stamp = stamp;
       if (!r || r->status != 200) ++errors;
@@ -128,7 +130,7 @@ TEST_F(IsolationTest, ViewerWorkForOneRobotDelaysNeitherSyncsNorOtherRobots) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
 
       const std::uint64_t before = taken();
-      const std::string d = sync_body(service.now(), 3.0, R"(, "robot": "a")");
+      const std::string d = driving_sync(service.now(), 3.0, R"(, "robot": "a")");
       t0 = Clock::now();
       ::sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
       while (taken() == before && since(t0) < 5.0)

@@ -31,7 +31,7 @@ double unix_now() {
 
 // a sync of a robot at (x, 0) heading for (gx, 0); without a goal (gx < 0) PSS keeps sensing
 // and deciding for as long as it is rolled out, so an hour ahead costs seconds
-std::string sync_body(double stamp, double x, double gx = 20.0) {
+std::string sync_to_goal(double stamp, double x, double gx = 20.0) {
   std::ostringstream s;
   s.precision(17);
   s << R"({"stamp": )" << stamp << R"(, "pose": {"x": )" << x
@@ -126,7 +126,7 @@ TEST(ServeLimits, TheConnectionLimitMakesRoomOrAnswers503) {
   ASSERT_GT(serve.port(), 0);
   {
     test::RawClient c(serve.port());
-    c.send(test::post_request("/api/v1/robots/a/sync", sync_body(unix_now(), 3.0)));
+    c.send(test::post_request("/api/v1/robots/a/sync", sync_to_goal(unix_now(), 3.0)));
     ASSERT_EQ(c.read_reply().status, 200);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the server saw it close
@@ -151,7 +151,7 @@ TEST(ServeLimits, TheConnectionLimitMakesRoomOrAnswers503) {
   const double stamp = unix_now();
   {
     test::RawClient c(serve.port());
-    c.send(test::post_request("/api/v1/robots/a/sync", sync_body(stamp, 3.0, -1.0)));
+    c.send(test::post_request("/api/v1/robots/a/sync", sync_to_goal(stamp, 3.0, -1.0)));
     ASSERT_EQ(c.read_reply().status, 200);
   }
   // the server saw it close (else, on a loaded machine, it is still one of the four at the limit
@@ -187,7 +187,7 @@ int post_many(int port, const std::vector<std::string>& ids, int syncs, double s
       for (int k = 0; k < syncs; ++k)
         for (std::size_t i = static_cast<std::size_t>(p); i < ids.size(); i += kPosters) {
           auto r = c.Post(("/api/v1/robots/" + ids[i] + "/sync").c_str(),
-                          sync_body(stamp0 + 0.01 * k, 3.0 + 0.002 * k, 10.0 + (i % 5)),
+                          sync_to_goal(stamp0 + 0.01 * k, 3.0 + 0.002 * k, 10.0 + (i % 5)),
                           "application/json");
           if (!r || r->status != 200) ++failed;
         }
@@ -299,7 +299,7 @@ TEST(ServeLimits, EverySyncAnsweredBeforeASigkillIsBackAfterTheRestart) {
           auto next = Clock::now();
           for (int k = 0; !stop; ++k) {
             auto res = c.Post(("/api/v1/robots/" + id + "/sync").c_str(),
-                              sync_body(stamp0 + 0.01 * k, 3.0), "application/json");
+                              sync_to_goal(stamp0 + 0.01 * k, 3.0), "application/json");
             if (res && res->status == 200 &&
                 res->body.find("\"accepted\":true") != std::string::npos) {
               const std::lock_guard lock(mutex);

@@ -27,19 +27,15 @@
 namespace pss {
 namespace {
 
-std::string line(double stamp, double x = 3.0) {
+using test::stamps_of;
+
+std::string sync_line(double stamp, double x = 3.0) {
   SyncMessage m;
   m.stamp = stamp;
   m.pose = {x, 2.0, 0.0};
   m.v = 0.3;
   m.goal = Eigen::Vector2d(8.0, 4.0);
   return to_json(m).dump();
-}
-
-std::vector<double> stamps_of(const std::vector<SyncMessage>& ms) {
-  std::vector<double> out;
-  for (const auto& m : ms) out.push_back(m.stamp);
-  return out;
 }
 
 std::filesystem::path test_dir() {
@@ -135,20 +131,20 @@ class SyncBusTest : public ::testing::Test {
 
 TEST_F(SyncBusTest, PublishesInOrderAndAnswersAStaleExpectationWithTheNewest) {
   const auto bus = connect_nats(options_for(*nats_));
-  const Published first = bus->publish("a", line(10.0), 0);
+  const Published first = bus->publish("a", sync_line(10.0), 0);
   ASSERT_TRUE(first.stored);
   EXPECT_EQ(first.newest.seq, 1u);
   EXPECT_EQ(first.newest.message.robot, "a");
   // another replica that has not seen it yet expects none: refused, and told of it
-  const Published stale = bus->publish("a", line(11.0), 0);
+  const Published stale = bus->publish("a", sync_line(11.0), 0);
   EXPECT_FALSE(stale.stored);
   EXPECT_EQ(stale.newest.seq, 1u);
   EXPECT_EQ(stale.newest.message.stamp, 10.0);
   // with the right expectation it goes in; robots are independent
-  EXPECT_TRUE(bus->publish("a", line(11.0), 1).stored);
-  EXPECT_TRUE(bus->publish("b", line(5.0), 0).stored);
-  EXPECT_FALSE(bus->publish("a", line(12.0), 1).stored);
-  const Published third = bus->publish("a", line(12.0), 2);
+  EXPECT_TRUE(bus->publish("a", sync_line(11.0), 1).stored);
+  EXPECT_TRUE(bus->publish("b", sync_line(5.0), 0).stored);
+  EXPECT_FALSE(bus->publish("a", sync_line(12.0), 1).stored);
+  const Published third = bus->publish("a", sync_line(12.0), 2);
   ASSERT_TRUE(third.stored);
   EXPECT_EQ(third.newest.seq, 4u);
 
@@ -168,8 +164,9 @@ TEST_F(SyncBusTest, PublishesInOrderAndAnswersAStaleExpectationWithTheNewest) {
 
 TEST_F(SyncBusTest, DeliversTheNewestOfEachRobotThenEveryNewOne) {
   const auto writer = connect_nats(options_for(*nats_));
-  for (int k = 0; k < 3; ++k) writer->publish("a", line(10.0 + k), static_cast<std::uint64_t>(k));
-  writer->publish("b", line(7.0), 0);
+  for (int k = 0; k < 3; ++k)
+    writer->publish("a", sync_line(10.0 + k), static_cast<std::uint64_t>(k));
+  writer->publish("b", sync_line(7.0), 0);
 
   // a replica that starts now: the newest of a and b, before start() returns
   const auto reader = connect_nats(options_for(*nats_));
@@ -183,7 +180,7 @@ TEST_F(SyncBusTest, DeliversTheNewestOfEachRobotThenEveryNewOne) {
     EXPECT_EQ(newest, (std::map<std::string, double>{{"a", 12.0}, {"b", 7.0}}));
   }
   // then every new one, as it comes (10 s: far more than a delivery on loopback takes)
-  writer->publish("a", line(13.0), 3);
+  writer->publish("a", sync_line(13.0), 3);
   ASSERT_TRUE(got.wait_for(3, 10.0));
   {
     const std::lock_guard lock(got.mutex);
@@ -191,7 +188,7 @@ TEST_F(SyncBusTest, DeliversTheNewestOfEachRobotThenEveryNewOne) {
     EXPECT_EQ(got.all.back().seq, 5u);
   }
   reader->stop();
-  writer->publish("a", line(14.0), 5);
+  writer->publish("a", sync_line(14.0), 5);
   // (nothing more after stop(): half a second is long enough for a delivery to show)
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const std::lock_guard lock(got.mutex);

@@ -15,6 +15,8 @@
 namespace pss {
 namespace {
 
+using test::stamps_of;
+
 SyncMessage message(double stamp) {
   SyncMessage m;
   m.robot = "r";
@@ -26,12 +28,6 @@ SyncMessage message(double stamp) {
 
 std::string line(double stamp) {
   return to_json(message(stamp)).dump();
-}
-
-std::vector<double> stamps_of(const std::vector<SyncMessage>& ms) {
-  std::vector<double> out;
-  for (const auto& m : ms) out.push_back(m.stamp);
-  return out;
 }
 
 // the whole slice read back, in pieces of `piece` bytes as a server sends it
