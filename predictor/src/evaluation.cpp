@@ -50,17 +50,31 @@ struct ClusterSums {
     double total = 0.0;
     for (double s : sum) total += s;
     b.mean = total / static_cast<double>(b.samples);
-    if (b.n > 1) {
-      double r2 = 0.0;
-      for (std::size_t g = 0; g < sum.size(); ++g) {
-        const double r = sum[g] - b.mean * static_cast<double>(count[g]);
-        r2 += r * r;
-      }
-      const double g = static_cast<double>(b.n);
-      const double var = g / (g - 1.0) * r2 / (static_cast<double>(b.samples) * b.samples);
-      b.ci95 = 1.96 * std::sqrt(var);
-    }
+    b.ci95 = half_width(sum, b.mean, b.samples);
     return b;
+  }
+
+  // the share of the samples within 2 spreads, with its half-width over gaps the same way
+  std::pair<double, double> within_share(std::size_t samples) const {
+    const std::vector<double> hits(within.begin(), within.end());
+    double total = 0.0;
+    for (double h : hits) total += h;
+    const double share = total / static_cast<double>(samples);
+    return {share, half_width(hits, share, samples)};
+  }
+
+  // 1.96 cluster-robust standard errors of the mean `mean` of `samples` samples whose sums per
+  // gap are `sums`: G/(G-1) sum_g (S_g - mean n_g)^2 / N^2; none from a single gap
+  double half_width(const std::vector<double>& sums, double mean, std::size_t samples) const {
+    if (sums.size() < 2) return 0.0;
+    double r2 = 0.0;
+    for (std::size_t g = 0; g < sums.size(); ++g) {
+      const double r = sums[g] - mean * static_cast<double>(count[g]);
+      r2 += r * r;
+    }
+    const double n = static_cast<double>(sums.size());
+    const double var = n / (n - 1.0) * r2 / (static_cast<double>(samples) * samples);
+    return 1.96 * std::sqrt(var);
   }
 };
 
@@ -247,9 +261,9 @@ EvaluationResult score_runs(std::vector<RunScore> runs, const std::vector<std::s
     for (int k = 0; k < kGapBins; ++k) {
       Bin b = by_gap[k].bin(k * kGapBin, (k + 1) * kGapBin);
       if (has_spread && b.samples > 0) {
-        std::size_t within = 0;
-        for (std::size_t w : by_gap[k].within) within += w;
-        b.within_2_spread = static_cast<double>(within) / static_cast<double>(b.samples);
+        const auto [share, half] = by_gap[k].within_share(b.samples);
+        b.within_2_spread = share;
+        b.within_2_spread_ci95 = half;
       }
       r.by_gap.push_back(b);
     }

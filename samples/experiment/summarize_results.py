@@ -5,7 +5,8 @@ usage: summarize_results.py NAME=DIR [NAME=DIR ...]
 
 Prints markdown: the issue's targets per folder (pooled ratio from 6 s against extrapolation,
 the bins where PSS is worse than extrapolation, or than planner pursuit from 4 s, by the paired
-difference's 95% interval over gaps, and the spread's calibration from 2 s), then per folder
+difference's 95% interval over gaps, and the spread's calibration from 2 s: its range and the
+bins outside the target 85–98%, each with its 95% half-width over gaps and its gaps), then per folder
 the mean displacement by gap bin of PSS, extrapolation and pursuit.
 """
 import json
@@ -27,6 +28,13 @@ def fmt_bins(bins):
     return ", ".join("%g–%g" % (b["from"], b["to"]) for b in bins) if bins else "none"
 
 
+def outside_band(bins, lo=0.85, hi=0.98):
+    out = [b for b in bins if not lo <= b["within_2_spread"] <= hi]
+    return ", ".join("%g–%g %.2f ± %.2f (%d)" % (b["from"], b["to"], b["within_2_spread"],
+                                                  b.get("within_2_spread_ci95", 0.0), b["n"])
+                     for b in out) if out else "none"
+
+
 def main():
     folders = [arg.split("=", 1) for arg in sys.argv[1:]]
     if not folders:
@@ -35,19 +43,22 @@ def main():
     results = [(name, load(path)) for name, path in folders]
 
     print("| runs | PSS / extrapolation from 6 s (95%) | PSS / pursuit from 6 s | worse than "
-          "extrapolation | worse than pursuit (from 4 s) | within 2 spreads, 2–20 s |")
-    print("|---|---|---|---|---|---|")
+          "extrapolation | worse than pursuit (from 4 s) | within 2 spreads, 2–20 s | "
+          "bins outside 85–98% (± over gaps, n gaps) |")
+    print("|---|---|---|---|---|---|---|")
     for name, r in results:
         c = r["comparisons"]
         ext = c["pss_vs_extrapolation"]
         pur = c.get("pss_vs_pursuit")
-        within = [b.get("within_2_spread") for b in r["predictors"]["pss"]["by_gap"][2:]
-                  if b.get("within_2_spread") is not None and b["n"] > 0]
+        calibrated = [b for b in r["predictors"]["pss"]["by_gap"][2:]
+                      if b.get("within_2_spread") is not None and b["n"] > 0]
+        within = [b["within_2_spread"] for b in calibrated]
         calib = "%.2f–%.2f" % (min(within), max(within)) if within else "–"
-        print("| %s | %.2f (%.2f–%.2f) | %s | %s | %s | %s |" % (
+        print("| %s | %.2f (%.2f–%.2f) | %s | %s | %s | %s | %s |" % (
             name, ext["ratio_6s"], ext["ratio_6s_ci95"][0], ext["ratio_6s_ci95"][1],
             "%.2f" % pur["ratio_6s"] if pur else "–", fmt_bins(worse_bins(ext, 0)),
-            fmt_bins(worse_bins(pur, 4)) if pur else "–", calib))
+            fmt_bins(worse_bins(pur, 4)) if pur else "–", calib,
+            outside_band(calibrated) if calibrated else "–"))
     print()
     for name, r in results:
         p = r["predictors"]

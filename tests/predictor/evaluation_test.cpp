@@ -55,6 +55,27 @@ TEST(ScoreRuns, BinsWithIntervalsOverGaps) {
   EXPECT_DOUBLE_EQ(r.predictors[1].from_6s, 8.0);
 }
 
+TEST(ScoreRuns, TheSpreadsCalibrationHasAnIntervalOverGaps) {
+  RunScore run = two_gaps();
+  for (auto& predictions : run.predictions)
+    for (PredictedState& p : predictions) p.spread = 2.0;  // within 2 spreads: errors up to 4
+  const EvaluationResult r = score_runs({run}, {"pss", "other"});
+  // bin 0-1 s: errors 1 3 (gap 0, both within) and 5 (gap 1, not): 2 of 3; per gap 2 of 2 and 0
+  // of 1, so G/(G-1) sum((W_g - share n_g)^2) / N^2 = 2 * ((2 - 4/3)^2 + (0 - 2/3)^2) / 9
+  const Bin& first = r.predictors[0].by_gap[0];
+  ASSERT_TRUE(first.within_2_spread.has_value());
+  EXPECT_NEAR(*first.within_2_spread, 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(first.within_2_spread_ci95, 1.96 * 4.0 / 9.0, 1e-12);
+  // bin 1-2 s: error 7 of gap 1 alone: none within, and one gap gives no interval
+  const Bin& second = r.predictors[0].by_gap[1];
+  EXPECT_DOUBLE_EQ(*second.within_2_spread, 0.0);
+  EXPECT_EQ(second.within_2_spread_ci95, 0.0);
+  // bin 6-7 s: error 4, just within
+  EXPECT_DOUBLE_EQ(*r.predictors[0].by_gap[6].within_2_spread, 1.0);
+  // no spread given: no calibration
+  EXPECT_FALSE(score_runs({two_gaps()}, {"pss", "other"}).predictors[0].by_gap[0].within_2_spread);
+}
+
 TEST(ScoreRuns, ComparesPssWithEachOtherOnTheSameSamples) {
   const EvaluationResult r = score_runs({two_gaps()}, {"pss", "other"});
   ASSERT_EQ(r.comparisons.size(), 1u);

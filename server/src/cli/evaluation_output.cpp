@@ -31,7 +31,10 @@ nlohmann::ordered_json bins_json(const std::vector<Bin>& bins) {
   for (const auto& b : bins) {
     nlohmann::ordered_json j = {{"from", b.from}, {"to", b.to}, {"mean", b.mean},
                                 {"ci95", b.ci95}, {"n", b.n},   {"samples", b.samples}};
-    if (b.within_2_spread) j["within_2_spread"] = *b.within_2_spread;
+    if (b.within_2_spread) {
+      j["within_2_spread"] = *b.within_2_spread;
+      j["within_2_spread_ci95"] = b.within_2_spread_ci95;
+    }
     out.push_back(std::move(j));
   }
   return out;
@@ -126,7 +129,9 @@ std::string markdown(const EvaluationResult& r, const std::string& title,
                      [](const Bin& b) { return b.within_2_spread.has_value(); }))
       continue;
     md << "\n## Calibration of " << p.name
-       << "'s spread: share of samples within 2 spreads of the truth\n\n| gap (s) |";
+       << "'s spread: share of samples within 2 spreads of the truth (± its 95% half-width over "
+          "the "
+          "bin's gaps)\n\n| gap (s) |";
     for (const auto& b : p.by_gap)
       md << " " << std::setprecision(0) << b.from << "–" << b.to << " |";
     md << "\n|---|";
@@ -134,7 +139,7 @@ std::string markdown(const EvaluationResult& r, const std::string& title,
     md << "\n| " << p.name << " |" << std::setprecision(2);
     for (const auto& b : p.by_gap) {
       if (b.within_2_spread)
-        md << " " << *b.within_2_spread << " |";
+        md << " " << *b.within_2_spread << " ± " << b.within_2_spread_ci95 << " |";
       else
         md << " – |";
     }

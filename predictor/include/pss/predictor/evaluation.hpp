@@ -8,7 +8,9 @@
 // — the cluster-robust standard error of the bin's sample mean with the gap as the cluster, n
 // being the gaps that contribute. The comparison of PSS with each other predictor pairs them on
 // the same samples (the difference per sample, its interval again over gaps), and the pooled
-// ratio from 6 s has a bootstrap interval over gaps (seeded: deterministic).
+// ratio from 6 s has a bootstrap interval over gaps (seeded: deterministic). The spread's
+// calibration (the share of samples within 2 spreads of the truth) has its interval over gaps too:
+// a bin with few gaps says little about it.
 //
 // `pss evaluate` (any runs: a real robot's log imported, or the reference robot's) and
 // `pss experiment` (the reference robot's runs, then this) share it.
@@ -48,7 +50,8 @@ struct Bin {
   double ci95 = 0.0;                      // half-width, 1.96 cluster-robust standard errors (gaps)
   std::size_t n = 0;                      // gaps that contribute
   std::size_t samples = 0;                // query samples
-  std::optional<double> within_2_spread;  // calibration: share of samples within 2 spreads
+  std::optional<double> within_2_spread;  // calibration: share of samples within 2 spreads,
+  double within_2_spread_ci95 = 0.0;      // and its half-width over gaps as for the mean
 };
 
 struct PredictorResult {
