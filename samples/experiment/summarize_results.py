@@ -30,7 +30,8 @@ def fmt_bins(bins):
 
 def outside_band(bins, lo=0.85, hi=0.98):
     out = [b for b in bins if not lo <= b["within_2_spread"] <= hi]
-    return ", ".join("%g–%g %.2f ± %.2f (%d)" % (b["from"], b["to"], b["within_2_spread"],
+    # three decimals: a share of 0.849 is outside the band, though it rounds to 0.85
+    return ", ".join("%g–%g %.3f ± %.3f (%d)" % (b["from"], b["to"], b["within_2_spread"],
                                                   b.get("within_2_spread_ci95", 0.0), b["n"])
                      for b in out) if out else "none"
 
