@@ -9,7 +9,7 @@ nlohmann::json read_json_file(const std::filesystem::path& path) {
   if (!in) throw Error(path.string() + ": cannot open file");
   try {
     return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse errors, and numbers beyond a double
     throw Error(path.string() + ": malformed JSON (" + e.what() + ")");
   }
 }

@@ -34,6 +34,8 @@ Mission parse_mission(const std::string& text, const World& world, const std::st
   } catch (const nlohmann::json::parse_error& e) {
     throw Error(where + ":" + std::to_string(line_of(text, e.byte == 0 ? 0 : e.byte - 1)) +
                 ": malformed JSON (" + e.what() + ")");
+  } catch (const nlohmann::json::exception& e) {  // well-formed, but a number beyond a double
+    throw Error(where + ": malformed JSON (" + e.what() + ")");
   }
   if (!j.is_object()) throw Error(where + ": a mission must be a JSON object");
 

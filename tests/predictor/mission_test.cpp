@@ -46,6 +46,9 @@ TEST(Mission, BadMissionsNameTheGoalOrLine) {
                 .rfind("m.json:4: malformed JSON", 0),
             0u);
   EXPECT_EQ(error_of("[1, 2]"), "m.json: a mission must be a JSON object");
+  // a number beyond a double: nlohmann's out_of_range, not a parse error
+  EXPECT_EQ(
+      error_of(R"({"start":{"x":1e999,"y":1},"goals":[]})").rfind("m.json: malformed JSON", 0), 0u);
 }
 
 TEST(Mission, TheOfficeDeliveryMissionLoads) {

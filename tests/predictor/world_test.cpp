@@ -132,6 +132,15 @@ TEST(World, MissingAndCorruptFiles) {
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()).rfind(bad.string() + ": malformed JSON", 0), 0u);
   }
+  // well-formed JSON whose number no double holds (found by the manifest fuzz target: it ended
+  // the program, as nlohmann reports it as out_of_range, not as a parse error)
+  std::ofstream(bad) << R"({"mesh": "office.obj", "scale": 1e7777})";
+  try {
+    World::load(bad);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(bad.string() + ": malformed JSON", 0), 0u) << e.what();
+  }
 }
 
 }  // namespace
