@@ -8,6 +8,7 @@
 #include <numbers>
 #include <vector>
 
+#include "pss/predictor/motion_model.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/world.hpp"
 
@@ -20,13 +21,6 @@ double percentile(std::vector<double> values, double p) {
   const auto k = static_cast<std::size_t>(std::floor(p * static_cast<double>(values.size() - 1)));
   std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
   return values[k];
-}
-
-// a point's robot-frame coordinates
-Eigen::Vector2d to_robot_frame(const Pose2& pose, const Eigen::Vector2d& p) {
-  const double c = std::cos(pose.theta), s = std::sin(pose.theta);
-  const Eigen::Vector2d d = p - Eigen::Vector2d(pose.x, pose.y);
-  return {c * d.x() + s * d.y(), -s * d.x() + c * d.y()};
 }
 
 // a reproducible seed from what identifies a sync, and the ensemble member
