@@ -1,5 +1,5 @@
-// Shared helpers of the test suite: where the bundled models and ../shared live, and small
-// worlds built inline.
+// Shared helpers of the test suite: where the bundled models and ../shared live, small worlds
+// built inline, the office and Willow loaded once, and the stamps of a list of syncs.
 #pragma once
 
 #include <cstdlib>
