@@ -56,20 +56,20 @@ struct ClusterSums {
 
   // the share of the samples within 2 spreads, with its half-width over gaps the same way
   std::pair<double, double> within_share(std::size_t samples) const {
-    const std::vector<double> hits(within.begin(), within.end());
-    double total = 0.0;
-    for (double h : hits) total += h;
-    const double share = total / static_cast<double>(samples);
-    return {share, half_width(hits, share, samples)};
+    std::size_t total = 0;
+    for (std::size_t w : within) total += w;
+    const double share = static_cast<double>(total) / static_cast<double>(samples);
+    return {share, half_width(within, share, samples)};
   }
 
   // 1.96 cluster-robust standard errors of the mean `mean` of `samples` samples whose sums per
   // gap are `sums`: G/(G-1) sum_g (S_g - mean n_g)^2 / N^2; none from a single gap
-  double half_width(const std::vector<double>& sums, double mean, std::size_t samples) const {
+  template <typename Sum>
+  double half_width(const std::vector<Sum>& sums, double mean, std::size_t samples) const {
     if (sums.size() < 2) return 0.0;
     double r2 = 0.0;
     for (std::size_t g = 0; g < sums.size(); ++g) {
-      const double r = sums[g] - mean * static_cast<double>(count[g]);
+      const double r = static_cast<double>(sums[g]) - mean * static_cast<double>(count[g]);
       r2 += r * r;
     }
     const double n = static_cast<double>(sums.size());

@@ -129,9 +129,8 @@ std::string markdown(const EvaluationResult& r, const std::string& title,
                      [](const Bin& b) { return b.within_2_spread.has_value(); }))
       continue;
     md << "\n## Calibration of " << p.name
-       << "'s spread: share of samples within 2 spreads of the truth (± its 95% half-width over "
-          "the "
-          "bin's gaps)\n\n| gap (s) |";
+       << "'s spread: share of samples within 2 spreads of the truth (± its 95% half-width "
+          "over the bin's gaps)\n\n| gap (s) |";
     for (const auto& b : p.by_gap)
       md << " " << std::setprecision(0) << b.from << "–" << b.to << " |";
     md << "\n|---|";
