@@ -153,7 +153,8 @@ set(CPACK_PACKAGE_NAME pss)
 set(CPACK_PACKAGE_VENDOR "PSS developers")
 set(CPACK_PACKAGE_CONTACT "PSS developers <pss@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
-set(CPACK_PACKAGE_DESCRIPTION
+# one string (set() with several strings would make a list, its ';' shown in the Description)
+string(CONCAT CPACK_PACKAGE_DESCRIPTION
     "Predicts where a remote robot is between sparse, lossy sync packets by simulating its planner,\n"
     "collision avoidance and sensors (predictive simulation scheme), and renders it off-screen\n"
     "(OSMesa or EGL) for browser viewers, MJPEG dashboards and frame comparisons.")

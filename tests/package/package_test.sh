@@ -73,6 +73,10 @@ for lib in libosmesa6 libegl1 libembree3 libassimp5 libpng16-16 libturbojpeg0 li
   [[ "$depends" == *"$lib"* ]] || fail "Depends lacks $lib: $depends"
 done
 echo "Depends: $depends"
+# the description as written: no ';' of a CMake list where the lines were joined
+description=$(dpkg-deb -f "$deb" Description)
+[[ "$description" == *"planner,"*"collision avoidance"* && "$description" != *";"* ]] ||
+  fail "Description: $description"
 dpkg-deb -x "$deb" "$tmp/root"
 "$tmp/root/usr/bin/pss" render --world office --pose 2.5,0,0 --width 64 --height 48 --out "$tmp/c.png"
 [[ -s "$tmp/c.png" ]] || fail "the packaged pss did not render"
