@@ -1,7 +1,6 @@
 #include "pss/bridge/mqtt_subscriber.hpp"
 
 #include <mosquitto.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <charconv>
@@ -9,6 +8,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <mutex>
+#include <random>
 #include <thread>
 
 #include "pss/predictor/types.hpp"
@@ -41,6 +41,14 @@ MqttUrl parse_mqtt_url(std::string_view url) {
   }
   if (out.host.empty()) throw Error(what + ": no host");
   return out;
+}
+
+std::string mqtt_client_id() {
+  std::random_device random;
+  std::uniform_int_distribution<int> digit(0, 15);
+  std::string id = "pss-bridge-";
+  for (int i = 0; i < 12; ++i) id += "0123456789abcdef"[digit(random)];
+  return id;
 }
 
 struct MqttSubscriber::Impl {
@@ -128,8 +136,7 @@ MqttSubscriber::MqttSubscriber(MqttUrl broker, std::vector<std::string> topics,
   for (const auto& t : s.topics)
     if (mosquitto_sub_topic_check(t.c_str()) != MOSQ_ERR_SUCCESS)
       throw Error("--topic " + t + ": not a valid MQTT subscription");
-  const std::string id = "pss-bridge-" + std::to_string(::getpid());
-  s.client = mosquitto_new(id.c_str(), true, &s);
+  s.client = mosquitto_new(mqtt_client_id().c_str(), true, &s);
   if (s.client == nullptr) throw Error("cannot make an MQTT client (out of memory?)");
   if (!s.broker.user.empty())
     mosquitto_username_pw_set(s.client, s.broker.user.c_str(),

@@ -2,10 +2,11 @@
 # or ROS master, `pss serve` and the bridge as processes
 pss_add_test(bridge_tests
   SOURCES
+    mqtt_subscriber_test.cpp
     ros_sync_test.cpp
     sync_sender_test.cpp
     vda5050_state_test.cpp
-  LIBS pss::bridge nlohmann_json::nlohmann_json
+  LIBS pss::bridge pss::bridge_mqtt nlohmann_json::nlohmann_json
 )
 target_compile_definitions(bridge_tests PRIVATE PSS_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples"
                                                 PSS_BINARY="$<TARGET_FILE:pss>")

@@ -22,6 +22,12 @@ struct MqttUrl {
 };
 MqttUrl parse_mqtt_url(std::string_view url);
 
+// the MQTT client id of a bridge: `pss-bridge-` and 12 random hex digits (23 characters, the
+// most MQTT 3.1.1 brokers must take), different for every bridge. Not the process id: bridges in
+// containers all run as pid 1, and a broker closes the older of two connections with one id, so
+// two of them would take turns throwing each other off.
+std::string mqtt_client_id();
+
 class MqttSubscriber {
  public:
   using OnMessage = std::function<void(std::string_view topic, std::string_view payload)>;
