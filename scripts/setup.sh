@@ -18,6 +18,7 @@ packages=(
   # for the tests) and rosbags
   libmosquitto-dev mosquitto mosquitto-clients
   libroscpp-dev libgeometry-msgs-dev libnav-msgs-dev libsensor-msgs-dev librosbag-storage-dev ros-core
+  rosbash  # rosrun, for the bridge as a ROS package (ros-core only recommends it)
   # many replicas: NATS JetStream (the server for the tests and deploy/local-cluster.sh, the C
   # client) and nginx in front of the replicas (each test and the cluster script start their own)
   nats-server libnats-dev nginx
