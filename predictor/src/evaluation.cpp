@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <tuple>
 
 #include "pss/predictor/rng.hpp"
 #include "run_pool.hpp"
@@ -77,6 +78,25 @@ struct ClusterSums {
     return 1.96 * std::sqrt(var);
   }
 };
+
+// Wilson's 95% score interval for a share of `samples` samples from `gaps` gaps whose
+// cluster-robust half-width is `half`: the effective sample size is the one a binomial share
+// with that half-width would have (between 1 and the samples); a share of 0 or 1 has no
+// half-width to tell it, and counts each gap once
+std::pair<double, double> share_interval(double share, double half, std::size_t gaps,
+                                         std::size_t samples) {
+  constexpr double z = 1.96;
+  if (samples == 0) return {0.0, 1.0};
+  const double var = (half / z) * (half / z);
+  const double n = var > 0.0
+                       ? std::clamp(share * (1.0 - share) / var, 1.0, static_cast<double>(samples))
+                       : static_cast<double>(std::max<std::size_t>(gaps, 1));
+  const double denominator = 1.0 + z * z / n;
+  const double centre = (share + z * z / (2.0 * n)) / denominator;
+  const double width =
+      z / denominator * std::sqrt(share * (1.0 - share) / n + z * z / (4.0 * n * n));
+  return {std::max(0.0, centre - width), std::min(1.0, centre + width)};
+}
 
 int gap_bin(double gap) {
   const int g = static_cast<int>(std::floor(gap / kGapBin));
@@ -264,6 +284,8 @@ EvaluationResult score_runs(std::vector<RunScore> runs, const std::vector<std::s
         const auto [share, half] = by_gap[k].within_share(b.samples);
         b.within_2_spread = share;
         b.within_2_spread_ci95 = half;
+        std::tie(b.within_2_spread_low, b.within_2_spread_high) =
+            share_interval(share, half, b.n, b.samples);
       }
       r.by_gap.push_back(b);
     }

@@ -6,7 +6,8 @@ usage: summarize_results.py NAME=DIR [NAME=DIR ...]
 Prints markdown: the issue's targets per folder (pooled ratio from 6 s against extrapolation,
 the bins where PSS is worse than extrapolation, or than planner pursuit from 4 s, by the paired
 difference's 95% interval over gaps, and the spread's calibration from 2 s: its range and the
-bins outside the target 85–98%, each with its 95% half-width over gaps and its gaps), then per folder
+bins outside the target 85–98%, each with its 95% interval over gaps and its gaps, marked
+"beyond" where that interval does not reach the band either), then per folder
 the mean displacement by gap bin of PSS, extrapolation and pursuit.
 """
 import json
@@ -29,11 +30,16 @@ def fmt_bins(bins):
 
 
 def outside_band(bins, lo=0.85, hi=0.98):
-    out = [b for b in bins if not lo <= b["within_2_spread"] <= hi]
-    # three decimals: a share of 0.849 is outside the band, though it rounds to 0.85
-    return ", ".join("%g–%g %.3f ± %.3f (%d)" % (b["from"], b["to"], b["within_2_spread"],
-                                                  b.get("within_2_spread_ci95", 0.0), b["n"])
-                     for b in out) if out else "none"
+    out = []
+    for b in bins:
+        share = b["within_2_spread"]
+        if lo <= share <= hi:
+            continue
+        low, high = b["within_2_spread_interval"]
+        # three decimals: a share of 0.849 is outside the band, though it rounds to 0.85
+        out.append("%g–%g %.3f (%.2f–%.2f, %d)%s" % (b["from"], b["to"], share, low, high, b["n"],
+                                                    "" if low <= hi and high >= lo else " beyond"))
+    return ", ".join(out) if out else "none"
 
 
 def main():
@@ -45,7 +51,7 @@ def main():
 
     print("| runs | PSS / extrapolation from 6 s (95%) | PSS / pursuit from 6 s | worse than "
           "extrapolation | worse than pursuit (from 4 s) | within 2 spreads, 2–20 s | "
-          "bins outside 85–98% (± over gaps, n gaps) |")
+          "bins outside 85–98% (95% interval, n gaps) |")
     print("|---|---|---|---|---|---|---|")
     for name, r in results:
         c = r["comparisons"]

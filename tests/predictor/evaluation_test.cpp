@@ -66,12 +66,31 @@ TEST(ScoreRuns, TheSpreadsCalibrationHasAnIntervalOverGaps) {
   ASSERT_TRUE(first.within_2_spread.has_value());
   EXPECT_NEAR(*first.within_2_spread, 2.0 / 3.0, 1e-12);
   EXPECT_NEAR(first.within_2_spread_ci95, 1.96 * 4.0 / 9.0, 1e-12);
+  // its Wilson interval with the sample size that half-width implies: n = share (1 - share) /
+  // (half / 1.96)^2 = (2/9) / (16/81) = 9/8, centre (p + z^2/2n) / (1 + z^2/n), half-width
+  // z / (1 + z^2/n) sqrt(p (1 - p) / n + z^2 / 4n^2)
+  {
+    const double z2 = 1.96 * 1.96, n = 9.0 / 8.0, p = 2.0 / 3.0, d = 1.0 + z2 / n;
+    const double centre = (p + z2 / (2.0 * n)) / d;
+    const double half = 1.96 / d * std::sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n));
+    EXPECT_NEAR(first.within_2_spread_low, centre - half, 1e-12);
+    EXPECT_NEAR(first.within_2_spread_high, centre + half, 1e-12);
+    EXPECT_NEAR(first.within_2_spread_low, 0.1036, 1e-4);  // the same, by hand to 4 digits
+    EXPECT_NEAR(first.within_2_spread_high, 0.9719, 1e-4);
+  }
   // bin 1-2 s: error 7 of gap 1 alone: none within, and one gap gives no interval
   const Bin& second = r.predictors[0].by_gap[1];
   EXPECT_DOUBLE_EQ(*second.within_2_spread, 0.0);
   EXPECT_EQ(second.within_2_spread_ci95, 0.0);
-  // bin 6-7 s: error 4, just within
-  EXPECT_DOUBLE_EQ(*r.predictors[0].by_gap[6].within_2_spread, 1.0);
+  // a share of 0 has no half-width: its gaps (one) are the sample size, the interval
+  // [0, z^2 / (1 + z^2)] and not a point
+  EXPECT_EQ(second.within_2_spread_low, 0.0);
+  EXPECT_NEAR(second.within_2_spread_high, 1.96 * 1.96 / (1.0 + 1.96 * 1.96), 1e-12);
+  // bin 6-7 s: error 4, just within; every sample within from one gap: [1 / (1 + z^2), 1]
+  const Bin& seventh = r.predictors[0].by_gap[6];
+  EXPECT_DOUBLE_EQ(*seventh.within_2_spread, 1.0);
+  EXPECT_NEAR(seventh.within_2_spread_low, 1.0 / (1.0 + 1.96 * 1.96), 1e-12);
+  EXPECT_NEAR(seventh.within_2_spread_high, 1.0, 1e-12);
   // no spread given: no calibration
   EXPECT_FALSE(score_runs({two_gaps()}, {"pss", "other"}).predictors[0].by_gap[0].within_2_spread);
 }

@@ -34,6 +34,7 @@ nlohmann::ordered_json bins_json(const std::vector<Bin>& bins) {
     if (b.within_2_spread) {
       j["within_2_spread"] = *b.within_2_spread;
       j["within_2_spread_ci95"] = b.within_2_spread_ci95;
+      j["within_2_spread_interval"] = {b.within_2_spread_low, b.within_2_spread_high};
     }
     out.push_back(std::move(j));
   }
@@ -129,8 +130,8 @@ std::string markdown(const EvaluationResult& r, const std::string& title,
                      [](const Bin& b) { return b.within_2_spread.has_value(); }))
       continue;
     md << "\n## Calibration of " << p.name
-       << "'s spread: share of samples within 2 spreads of the truth (± its 95% half-width "
-          "over the bin's gaps)\n\n| gap (s) |";
+       << "'s spread: share of samples within 2 spreads of the truth (its 95% interval over "
+          "the bin's gaps)\n\n| gap (s) |";
     for (const auto& b : p.by_gap)
       md << " " << std::setprecision(0) << b.from << "–" << b.to << " |";
     md << "\n|---|";
@@ -138,7 +139,8 @@ std::string markdown(const EvaluationResult& r, const std::string& title,
     md << "\n| " << p.name << " |" << std::setprecision(2);
     for (const auto& b : p.by_gap) {
       if (b.within_2_spread)
-        md << " " << *b.within_2_spread << " ± " << b.within_2_spread_ci95 << " |";
+        md << " " << *b.within_2_spread << " (" << b.within_2_spread_low << "–"
+           << b.within_2_spread_high << ") |";
       else
         md << " – |";
     }

@@ -51,7 +51,12 @@ struct Bin {
   std::size_t n = 0;                      // gaps that contribute
   std::size_t samples = 0;                // query samples
   std::optional<double> within_2_spread;  // calibration: share of samples within 2 spreads,
-  double within_2_spread_ci95 = 0.0;      // and its half-width over gaps as for the mean
+  double within_2_spread_ci95 = 0.0;      // and its half-width over gaps as for the mean,
+  // and its 95% interval: Wilson's score interval for the share with the sample size the
+  // half-width implies (the samples of a gap being alike shrink it towards the gaps); where
+  // every sample is within (or none) the half-width is 0 and the gaps are the sample size
+  double within_2_spread_low = 0.0;
+  double within_2_spread_high = 0.0;
 };
 
 struct PredictorResult {
