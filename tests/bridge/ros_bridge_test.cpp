@@ -2,15 +2,20 @@
 // processes, this test a ROS node publishing a robot's localisation, odometry (10 Hz, as a base
 // driver does) and goals. The server's robots and state show the robot with its goal; a new goal
 // is sent at once; the server stopped and started again: syncs resume; a topic nobody publishes
-// is named. Skipped (with a message) where roscore is not installed. C++17, like ROS 1's headers.
+// is named; a sync every period while only the clock moves, none while nothing does; the syncs by
+// UDP; the ROS package samples/ros/pss_bridge under rosrun and roslaunch. Skipped (with a message)
+// where roscore (rosrun, roslaunch) is not installed. C++17, like ROS 1's headers.
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <regex>
 
 #include "bridge/processes.hpp"
 #include "gtest/gtest.h"
@@ -19,6 +24,48 @@ namespace pss {
 namespace {
 
 using nlohmann::json;
+
+// GET on loopback: the body of a 200, else ""
+std::string get_text(int port, const std::string& path) {
+  httplib::Client c("127.0.0.1", port);
+  c.set_read_timeout(30, 0);
+  const auto r = c.Get(path);
+  return r && r->status == 200 ? r->body : std::string();
+}
+
+// the robot's syncs as the server keeps them (GET /api/v1/robots/ID/syncs, NDJSON), oldest first
+std::vector<json> server_syncs(int port, const std::string& robot) {
+  std::vector<json> out;
+  std::istringstream in(get_text(port, "/api/v1/robots/" + robot + "/syncs"));
+  for (std::string line; std::getline(in, line);)
+    if (auto j = json::parse(line, nullptr, false); j.is_object()) out.push_back(j);
+  return out;
+}
+
+// a counter of the server's /metrics: the number after `series ` (0 when absent)
+double metric(int port, const std::string& series) {
+  const std::string text = get_text(port, "/metrics");
+  const auto at = text.find("\n" + series + " ");
+  return at == std::string::npos ? 0.0 : std::atof(text.c_str() + at + series.size() + 2);
+}
+
+// whether the process `pid` is still there (a zombie nobody reaps counts as gone)
+bool alive(pid_t pid) {
+  if (::kill(pid, 0) != 0 && errno == ESRCH) return false;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const auto paren = text.rfind(')');
+  return paren != std::string::npos && paren + 2 < text.size() && text[paren + 2] != 'Z';
+}
+
+// the environment that makes samples/ros/pss_bridge a package rosrun and roslaunch find, running
+// the pss under test
+std::vector<std::string> package_env() {
+  const char* path = std::getenv("ROS_PACKAGE_PATH");
+  std::string packages = std::string(PSS_SAMPLES_DIR) + "/ros";
+  if (path != nullptr && *path != '\0') packages += std::string(":") + path;
+  return {"ROS_PACKAGE_PATH=" + packages, std::string("PSS_BINARY=") + PSS_BINARY};
+}
 
 class RosBridgeTest : public ::testing::Test {
  protected:
@@ -244,6 +291,189 @@ TEST_F(RosBridgeTest, SaysWhichTopicItHasNotHeardFromAndTakesItsIdFromTheNamespa
   // the status line (every 0.1 s) says so too, once it follows the warning
   EXPECT_TRUE(test::wait_for(
       [&] { return status()["topics"]["/robot7/silent_odom"].value("silent", false); }, 5.0));
+}
+
+TEST_F(RosBridgeTest, SendsASyncEveryPeriodWhileOnlyTheClockMovesAndNoneWhileNothingDoes) {
+  // a robot standing still: one pose, odometry at 10 Hz with the same twist, no goal
+  start_bridge({"--robot", "steady", "--period", "0.5"});
+  ASSERT_TRUE(subscribed()) << bridge_->err();
+  start_odometry();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  publish_pose(ros::Time::now().toSec() - 0.1, 2.0, 3.0, 0.0);
+
+  // the first pose goes at once, then one sync per timer tick: 1 + 6
+  ASSERT_TRUE(
+      test::wait_for([&] { return server_syncs(server_port_, "steady").size() >= 7; }, 20.0))
+      << bridge_->err();
+  const std::vector<json> syncs = server_syncs(server_port_, "steady");
+  std::vector<double> gaps;
+  for (std::size_t i = 0; i < syncs.size(); ++i) {
+    // each one a new sync of the bridge (seq counts those sent), none a resend
+    EXPECT_EQ(syncs[i].value("seq", 0u), i + 1);
+    EXPECT_NEAR(syncs[i]["pose"]["x"].get<double>(), 2.0, 1e-9);
+    EXPECT_DOUBLE_EQ(syncs[i]["velocity"]["v"].get<double>(), 0.25);
+    EXPECT_FALSE(syncs[i].contains("goal"));
+    // the ticks' syncs: the first went with the pose, at any phase of the timer
+    if (i >= 2)
+      gaps.push_back(syncs[i]["stamp"].get<double>() - syncs[i - 1]["stamp"].get<double>());
+  }
+  // none of them sent again, refused or dropped: periodic sends, not retries
+  const json sender = status()["sender"];
+  EXPECT_EQ(sender.value("failed", -1), 0) << sender;
+  EXPECT_EQ(sender.value("dropped", -1), 0) << sender;
+  EXPECT_EQ(status()["samples"].value("on_goal", -1), 0);
+  // A sync's stamp is the newest odometry's at the tick: 0 to 0.1 s (the odometry's interval)
+  // behind it, more when the machine is loaded; a late tick does not move the next (roscpp keeps
+  // the timer's schedule), so it makes one gap longer and the next shorter. The median of the gaps
+  // and their mean (the span over the count, off only by the two ends' lags) are the period
+  // within 0.1 s: a sync per odometry message (0.1 s) or every other tick (1 s) is far outside.
+  // No gap is longer than three periods: no tick went missing.
+  ASSERT_GE(gaps.size(), 5u);
+  std::vector<double> sorted = gaps;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  const double mean = (syncs.back()["stamp"].get<double>() - syncs[1]["stamp"].get<double>()) /
+                      static_cast<double>(gaps.size());
+  EXPECT_NEAR(median, 0.5, 0.1) << ::testing::PrintToString(gaps);
+  EXPECT_NEAR(mean, 0.5, 0.1) << ::testing::PrintToString(gaps);
+  EXPECT_LT(sorted.back(), 1.5) << ::testing::PrintToString(gaps);
+  EXPECT_GT(sorted.front(), 0.0) << ::testing::PrintToString(gaps);
+
+  // the odometry stops: nothing newer to say, so the ticks send nothing (counted as unchanged).
+  // A period's wait first (0.6 s > 0.5 s) lets the last odometry's sync go.
+  stop_odometry_ = true;
+  odometry_.join();
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  const std::size_t sent = server_syncs(server_port_, "steady").size();
+  const int unchanged = status()["samples"].value("unchanged", 0);
+  // three ticks (1.5 s; 10 s allowed, for a loaded machine), and still the syncs there were
+  EXPECT_TRUE(test::wait_for(
+      [&] { return status()["samples"].value("unchanged", 0) >= unchanged + 3; }, 10.0));
+  EXPECT_EQ(server_syncs(server_port_, "steady").size(), sent);
+  EXPECT_TRUE(bridge_->running());
+}
+
+TEST_F(RosBridgeTest, SyncsGoByUdpWhenAsked) {
+  // a server with a UDP intake, and the bridge sending there instead of by HTTP
+  const int http_port = test::free_port();
+  const int udp_port = test::free_port();  // a free TCP port number; UDP's is free as well here
+  auto server = test::start_serve("ros_serve_udp", http_port,
+                                  {"--world", test::office_manifest().string(), "--sync-token",
+                                   "tok", "--udp-port", std::to_string(udp_port)});
+  ASSERT_TRUE(server->running()) << server->err();
+  bridge_ = std::make_unique<test::Process>(
+      "ros_bridge_udp",
+      std::vector<std::string>{PSS_BINARY, "bridge", "ros", "--udp",
+                               "127.0.0.1:" + std::to_string(udp_port), "--sync-token", "tok",
+                               "--robot", "udpbot", "--period", "4", "--status-every", "0.1"});
+  ASSERT_TRUE(subscribed()) << bridge_->err();
+  start_odometry();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  publish_pose(ros::Time::now().toSec() - 0.1, 5.0, 2.0, 0.25);
+  publish_goal(9.0, 3.0);
+
+  const auto goal = [&]() -> std::optional<double> {
+    const json r = test::robot_entry(http_port, "udpbot");
+    if (r.is_null() || !r["sync"].contains("goal")) return std::nullopt;
+    return r["sync"]["goal"]["x"].get<double>();
+  };
+  ASSERT_TRUE(test::wait_for([&] { return goal() == 9.0; }, 10.0)) << bridge_->err();
+  const json sync = test::robot_entry(http_port, "udpbot")["sync"];
+  EXPECT_NEAR(sync["pose"]["x"].get<double>(), 5.0, 1e-9);
+  EXPECT_NEAR(sync["pose"]["theta"].get<double>(), 0.25, 1e-9);
+  EXPECT_DOUBLE_EQ(sync["velocity"]["v"].get<double>(), 0.25);
+  EXPECT_DOUBLE_EQ(sync["goal"]["y"].get<double>(), 3.0);
+  // a new goal at once by UDP too: within half the 4 s period (as over HTTP: a loaded machine
+  // delays the callbacks and the datagram)
+  const auto asked = std::chrono::steady_clock::now();
+  publish_goal(11.0, 1.0);
+  ASSERT_TRUE(test::wait_for([&] { return goal() == 11.0; }, 10.0)) << bridge_->err();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count(), 2.0);
+  // they came as datagrams (with the token: none refused), none by HTTP
+  EXPECT_GE(metric(http_port, R"(pss_syncs_total{transport="udp",outcome="accepted"})"), 2.0);
+  EXPECT_EQ(metric(http_port, R"(pss_syncs_total{transport="udp",outcome="refused"})"), 0.0);
+  EXPECT_EQ(metric(http_port, R"(pss_syncs_total{transport="http",outcome="accepted"})"), 0.0);
+  EXPECT_EQ(status()["sender"].value("failed", -1), 0);
+}
+
+TEST_F(RosBridgeTest, RunsAsTheRosPackageWithRosrunNamedByItsNamespace) {
+  if (!test::on_path("rosrun"))
+    GTEST_SKIP() << "rosrun not installed (scripts/setup.sh installs rosbash)";
+  // the README's line: samples/ros on ROS_PACKAGE_PATH, the robot id from __ns
+  bridge_ = std::make_unique<test::Process>(
+      "rosrun",
+      std::vector<std::string>{"rosrun", "pss_bridge", "pss_bridge", "--server",
+                               "http://127.0.0.1:" + std::to_string(server_port_), "--sync-token",
+                               "tok", "--period", "0.5", "--status-every", "0.1",
+                               "__ns:=rosrun_bot"},
+      package_env());
+  ASSERT_TRUE(subscribed()) << bridge_->out() << bridge_->err();
+  start_odometry();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  publish_pose(ros::Time::now().toSec() - 0.1, 4.0, 1.0, 0.0);
+  publish_goal(6.0, 1.5);
+  ASSERT_TRUE(test::wait_for([&] { return server_goal("rosrun_bot").has_value(); }, 10.0))
+      << bridge_->err();
+  EXPECT_EQ(*server_goal("rosrun_bot"), std::make_pair(6.0, 1.5));
+  EXPECT_NEAR(test::robot_entry(server_port_, "rosrun_bot")["sync"]["pose"]["x"].get<double>(), 4.0,
+              1e-9);
+  EXPECT_TRUE(
+      test::wait_for([&] { return status().value("node", "") == "/rosrun_bot/pss_bridge"; }, 5.0))
+      << status();
+}
+
+TEST_F(RosBridgeTest, RunsWithRoslaunchOnTheSuitesMasterAndStopsWithIt) {
+  if (!test::on_path("roslaunch"))
+    GTEST_SKIP() << "roslaunch not installed (scripts/setup.sh installs ros-core)";
+  // the README's line; --wait: on the master of ROS_MASTER_URI (the suite's), never one of its
+  // own; the token by the launch's env (the server refuses syncs without it)
+  auto launch = std::make_unique<test::Process>(
+      "roslaunch",
+      std::vector<std::string>{
+          "roslaunch", "--wait", "--skip-log-check", "pss_bridge", "bridge.launch",
+          "server:=http://127.0.0.1:" + std::to_string(server_port_), "token:=tok", "period:=0.5"},
+      package_env());
+  // roslaunch starts the node in a session of its own, which a signal to roslaunch's process
+  // group does not reach: roslaunch stops it on SIGINT, and should this test stop early, the
+  // node is stopped by its pid (from roslaunch's "started with pid [N]")
+  pid_t node = -1;
+  const auto node_pid = [&] {
+    std::smatch m;
+    const std::string out = launch->out();
+    if (node < 0 &&
+        std::regex_search(out, m, std::regex(R"(pss_bridge-1\]: started with pid \[(\d+)\])")))
+      node = static_cast<pid_t>(std::stol(m[1]));
+    return node;
+  };
+  struct Stop {
+    std::function<void()> f;
+    ~Stop() { f(); }
+  } stop{[&] {
+    if (launch) launch->stop(SIGINT);
+    if (node_pid() > 0 && alive(node)) ::kill(node, SIGKILL);
+  }};
+  ASSERT_TRUE(subscribed()) << launch->out() << launch->err();
+  ASSERT_GT(node_pid(), 0) << launch->out();
+  const std::string master = "http://127.0.0.1:" + std::to_string(master_port_);
+  EXPECT_NE(launch->out().find("ROS_MASTER_URI=" + master), std::string::npos) << launch->out();
+  EXPECT_EQ(launch->out().find("auto-starting new master"), std::string::npos) << launch->out();
+
+  start_odometry();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  publish_pose(ros::Time::now().toSec() - 0.1, 7.0, 2.0, 0.0);
+  publish_goal(9.0, 2.0);
+  // in the root namespace: robot "ros"
+  ASSERT_TRUE(test::wait_for([&] { return server_goal("ros").has_value(); }, 10.0))
+      << launch->out() << launch->err();
+  EXPECT_EQ(*server_goal("ros"), std::make_pair(9.0, 2.0));
+
+  // stopped: roslaunch, then the node it started (the bridge's last status line says so)
+  const int code = launch->stop(SIGINT);
+  EXPECT_EQ(code, 0) << launch->out() << launch->err();
+  EXPECT_TRUE(test::wait_for([&] { return !alive(node); }, 5.0));
+  EXPECT_FALSE(test::last_event(launch->out(), "stopped").empty()) << launch->out();
+  // and gone from the master: nobody subscribes to the pose any more
+  EXPECT_TRUE(test::wait_for([&] { return pose_.getNumSubscribers() == 0; }, 10.0));
 }
 
 }  // namespace
