@@ -167,7 +167,8 @@ async function refreshSyncs() {
 
 // ---- the plan ----
 
-// the plan at the world's aspect; a long building gets the plan across the whole width
+// the plan at the world's aspect; a long building gets the timeline under the plan, beside the
+// 3D view (viewer.css: wide-world)
 async function loadPlan() {
   try {
     const health = await getJson("/healthz");
@@ -220,10 +221,9 @@ function drawRobot(g, canvas, pose, fill, options = {}) {
 
 function drawPlan() {
   const canvas = $("plan");
-  // as wide as its panel, but a long building's plan leaves room for the views below it
-  const wide = $("main").classList.contains("wide-world") && !$("side").checked;
+  // as wide as its panel, at most 70% of the window's height tall
   const room = canvas.parentElement.clientWidth - 16 || 640;
-  const cssWidth = Math.min(room, (wide ? 0.28 : 0.7) * window.innerHeight * view.planAspect);
+  const cssWidth = Math.min(room, 0.7 * window.innerHeight * view.planAspect);
   if (canvas.style.width !== cssWidth + "px") canvas.style.width = cssWidth + "px";
   const w = Math.round(cssWidth * (window.devicePixelRatio || 1));
   const h = Math.round(w / view.planAspect);

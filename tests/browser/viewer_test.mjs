@@ -2,7 +2,8 @@
 //   node viewer_test.mjs CHROMIUM PROFILE BASE_URL OUT_DIR MOVE_BODY NEW_ROBOT_BODY
 // The server has one robot, "viewer", standing still. Checks, in order: the default view shows
 // it (its marker on the plan differs from the plan without robots; the 3D frame is written to
-// OUT_DIR/default_frame.png for the test to compare with renders with and without the robot);
+// OUT_DIR/default_frame.png for the test to compare with renders with and without the robot),
+// with the spread of its state reply in the caption and on the plan, and fits 1280 x 800;
 // the frames come by the MJPEG stream and update after MOVE_BODY is posted; the fleet list
 // follows a new robot (NEW_ROBOT_BODY, robot "newcomer"); v puts the two views side by side at
 // 1280 wide; a phone's width scrolls only vertically; no console errors. Prints one JSON line.
@@ -58,8 +59,46 @@ try {
     }
     return { differ, total, px, py, width: c.width, height: c.height };
   })()`);
-  // the spread is drawn when the state reply has one (here put into the page's last reply):
-  // pixels 1 m from the robot, inside a 1.5 m spread, change; with no spread they do not
+  // the spread of the real state?spread=1 reply the page got: in the caption as "±S m", and on
+  // the plan as a disc round the robot: 16 points 1 px inside its edge (between the heading line's
+  // directions) change when it is drawn. The disc's fill alone (0.18 of a light blue over the
+  // plan's beige or white) changes a pixel by 30 or more in r + g + b, and nothing else differs
+  // between the two draws: 20 tells the disc from no disc. The spread grows with the time since
+  // the sync: waited for until the disc reaches 2 px beyond the robot's marker (drawn over it).
+  result.reply_spread = await page.waitFor("a state reply with a spread", `(() => {
+    const s = view.selected;
+    if (!s || typeof s.spread !== "number") return null;
+    const c = document.getElementById("plan"), g = c.getContext("2d");
+    const radius = s.spread * planScale(c);
+    const marker = Math.max(view.robotRadius * planScale(c), 9) + 1.5;  // drawRobot's, its stroke
+    const [cx, cy] = planPoint(c, s.x, s.y);
+    const ring = () => {
+      const out = [];
+      for (let k = 0; k < 16; ++k) {
+        const a = s.theta + 2 * Math.PI * (k + 0.5) / 16;
+        const px = cx + (radius - 1) * Math.cos(a), py = cy - (radius - 1) * Math.sin(a);
+        out.push(Array.from(g.getImageData(Math.floor(px), Math.floor(py), 1, 1).data));
+      }
+      return out;
+    };
+    drawPlan();
+    const shown = ring();
+    view.selected = Object.assign({}, s, { spread: undefined });
+    drawPlan();
+    const without = ring();
+    view.selected = s;
+    drawPlan();
+    let differ = 0;
+    shown.forEach((a, i) => {
+      const b = without[i];
+      if (Math.abs(a[0] - b[0]) + Math.abs(a[1] - b[1]) + Math.abs(a[2] - b[2]) > 20) ++differ;
+    });
+    return { spread: s.spread, text: "±" + s.spread.toFixed(2) + " m", radius_px: radius,
+             marker_px: marker, differ, total: shown.length,
+             caption: document.getElementById("left-caption").textContent };
+  })()`, (v) => v && v.caption.includes(v.text) && v.radius_px >= v.marker_px + 2, 30);
+  // and a larger spread than the reply's is drawn as a larger disc: pixels 1 m from the robot,
+  // inside a 1.5 m spread, change; with no spread they do not
   result.spread = await page.evaluate(`(() => {
     const c = document.getElementById("plan"), g = c.getContext("2d");
     const ring = () => {
@@ -78,7 +117,15 @@ try {
     let differ = 0;
     for (let i = 0; i < without.length; i += 4)
       if (Math.abs(without[i] - withSpread[i]) + Math.abs(without[i + 2] - withSpread[i + 2]) > 20) ++differ;
-    return { differ, total: without.length / 4, reply_has_spread: typeof saved.spread === "number" };
+    return { differ, total: without.length / 4 };
+  })()`);
+  // where the default view's 3D frame, its caption and the plan are in the 1280 x 800 window
+  result.fit = await page.evaluate(`(() => {
+    const box = (id) => { const r = document.getElementById(id).getBoundingClientRect();
+      return { left: r.left, top: r.top, right: r.right, bottom: r.bottom, width: r.width }; };
+    return { frame: box("frame"), caption: box("left-caption"), plan: box("plan"),
+             width: window.innerWidth, height: window.innerHeight, scroll_y: window.scrollY,
+             wide_world: document.getElementById("main").classList.contains("wide-world") };
   })()`);
   const png = await page.evaluate(`(() => {
     const img = document.getElementById("frame");

@@ -1,9 +1,12 @@
 // An incremental parser of multipart/x-mixed-replace streams as PSS and ROS web_video_server send
 // them: "--BOUNDARY\r\n", part headers, a blank line, Content-Length bytes of body, "\r\n".
-// Bytes go in as they arrive (any split); whole parts come out. Used by the stream tests and the
-// stream load tool.
+// Bytes go in as they arrive (any split); whole parts come out. Only parts with a Content-Length
+// are read (PSS and web_video_server send it); one without is an error, as is any other
+// malformed input, and finish() tells a stream that ended inside a part. Used by the stream tests
+// and the stream load tool; tested by mjpeg_parser_test.cpp.
 #pragma once
 
+#include <cctype>
 #include <cstdint>
 #include <cstdlib>
 #include <map>
@@ -33,9 +36,10 @@ class MjpegParser {
         if (end == std::string::npos) return buffer_.size() < 8192 || fail("headers too long");
         const std::string head = buffer_.substr(0, end);
         buffer_.erase(0, end + 4);
-        if (head.rfind(boundary_, 0) != 0) return fail("a part does not start with the boundary");
-        part_ = MjpegPart{};
         std::size_t pos = head.find("\r\n");
+        if (head.compare(0, pos, boundary_) != 0)
+          return fail("a part does not start with the boundary");
+        part_ = MjpegPart{};
         while (pos != std::string::npos) {
           const std::size_t next = head.find("\r\n", pos + 2);
           const std::string line =
@@ -45,7 +49,9 @@ class MjpegParser {
           std::string name = line.substr(0, colon);
           for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
           std::string value = line.substr(colon + 1);
-          while (!value.empty() && value.front() == ' ') value.erase(0, 1);
+          while (!value.empty() && (value.front() == ' ' || value.front() == '\t'))
+            value.erase(0, 1);
+          while (!value.empty() && (value.back() == ' ' || value.back() == '\t')) value.pop_back();
           part_.headers[name] = value;
           pos = next;
         }
@@ -65,6 +71,14 @@ class MjpegParser {
       length_.reset();
       parts_.push_back(std::move(part_));
     }
+  }
+
+  // At the end of the stream: false (error() says why) when it ended inside a part or was
+  // malformed; true when every byte fed belongs to a whole part.
+  bool finish() {
+    if (!error_.empty()) return false;
+    if (length_ || !buffer_.empty()) return fail("the stream ended inside a part");
+    return true;
   }
 
   // the parts completed since the last call

@@ -13,13 +13,15 @@ pss_add_test(cli_tests
 target_compile_definitions(cli_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
 add_dependencies(cli_tests pss)
 
-# the HTTP service on loopback, in-process (and `pss predict` as the reference for its states)
+# the HTTP service on loopback, in-process (and `pss predict` as the reference for its states);
+# with the MJPEG parser its stream tests and the stream load tool read the streams with
 pss_add_test(server_tests
   SOURCES
     server_http_test.cpp
     server_browser_test.cpp
     server_render_test.cpp
     server_stream_test.cpp
+    ../load/mjpeg_parser_test.cpp
     stream_hub_test.cpp
     sync_bus_test.cpp
     sync_store_test.cpp

@@ -1,8 +1,9 @@
 // The browser viewer in a real headless browser: Debian's chromium driven over the DevTools
 // protocol by tests/browser/viewer_test.mjs (node). The default view shows the robot (its
-// pixels differ from a render without it), the MJPEG stream updates after a new sync, the fleet
-// list follows a new robot, side by side is side by side at 1280 wide, a phone's width scrolls
-// only vertically, and the console shows no errors.
+// pixels differ from a render without it) and the spread of its state reply, and fits a 1280 x
+// 800 window; the MJPEG stream updates after a new sync, the fleet list follows a new robot, side
+// by side is side by side at 1280 wide, a phone's width scrolls only vertically, and the console
+// shows no errors.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -107,8 +108,19 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
   EXPECT_EQ(result["camera"], "follow");
   EXPECT_GT(result["plan"]["differ"].get<int>(), result["plan"]["total"].get<int>() / 2)
       << result["plan"].dump();
-  // the spread disc, when a state reply has one: every pixel 1 m from the robot changes (a
-  // translucent blue over the plan); without one nothing is drawn there
+  // the spread of the real state?spread=1 reply the page got (PSS's, growing with the time since
+  // the sync: the page waited for a disc wider than the robot's marker): the caption shows it as
+  // "±S m", and its disc is drawn just inside S from the robot at every one of 16 points round it
+  const auto& reply = result["reply_spread"];
+  ASSERT_TRUE(reply.is_object()) << output;
+  EXPECT_GT(reply["spread"].get<double>(), 0.0) << reply.dump();
+  EXPECT_NE(reply["caption"].get<std::string>().find(reply["text"].get<std::string>()),
+            std::string::npos)
+      << reply.dump();
+  EXPECT_GT(reply["radius_px"].get<double>(), reply["marker_px"].get<double>()) << reply.dump();
+  EXPECT_EQ(reply["differ"], reply["total"]) << reply.dump();
+  // a larger spread, a larger disc: every pixel 1 m from the robot changes under a 1.5 m spread
+  // (a translucent blue over the plan); without one nothing is drawn there
   EXPECT_EQ(result["spread"]["differ"], result["spread"]["total"]) << result["spread"].dump();
   // and in the 3D view: the frame shown is the follow camera's render with the robot (JPEG and
   // the browser's decoder: a few levels per pixel, edges ringing), and differs from the same
@@ -128,6 +140,23 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
   EXPECT_LT(differing_fraction(shown, expected, 60), 0.01);
   EXPECT_GT(differing_fraction(shown, empty, 60), 0.02);
   EXPECT_GT(differing_fraction(expected, empty, 60), 0.02);
+
+  // the default view fits the 1280 x 800 window unscrolled: the 3D frame and its caption inside
+  // it, and the plan (beside the view, the office being a long building)
+  const auto& fit = result["fit"];
+  EXPECT_EQ(fit["wide_world"], true) << "the office is a long building: " << fit.dump();
+  const double width = fit["width"].get<double>(), height = fit["height"].get<double>();
+  EXPECT_EQ(width, 1280.0) << fit.dump();
+  EXPECT_EQ(height, 800.0) << fit.dump();
+  EXPECT_EQ(fit["scroll_y"].get<double>(), 0.0) << fit.dump();
+  for (const char* box : {"frame", "caption", "plan"}) {
+    EXPECT_GE(fit[box]["top"].get<double>(), 0.0) << box << ": " << fit.dump();
+    EXPECT_LE(fit[box]["bottom"].get<double>(), height) << box << ": " << fit.dump();
+    EXPECT_LE(fit[box]["right"].get<double>(), width) << box << ": " << fit.dump();
+  }
+  // the caption under the frame, and a 3D view still large (most of half the width)
+  EXPECT_GE(fit["caption"]["top"].get<double>(), fit["frame"]["bottom"].get<double>());
+  EXPECT_GT(fit["frame"]["width"].get<double>(), 560.0) << fit.dump();
 
   // 2. the frames came by the stream and it updated after the new sync
   EXPECT_EQ(result["posted"], 200);
