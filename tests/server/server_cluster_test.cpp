@@ -3,16 +3,19 @@
 // SIGKILL while robots post and viewers watch loses no acknowledged sync and leaves no robot
 // without an answer; restarted, it catches up and answers what the others answer. With NATS
 // stopped syncs answer 503 and viewing goes on; with NATS back syncs flow again. A replica's
-// memory with 1000 robots in the stream stays within the single server's bounds.
+// memory with 1000 robots in the stream stays within the single server's bounds. --nats-keep N
+// keeps a robot's newest N syncs.
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "server/cluster_process.hpp"
 #include "server/serve_process.hpp"
@@ -220,6 +223,34 @@ TEST(Cluster, AKilledReplicaLosesNoSyncAndCatchesUpWhenRestarted) {
   EXPECT_EQ(first->status, 200);
   // (the repeat follows at once: well within the second the frame may be cached)
   EXPECT_EQ(repeat->get_header_value("X-Cache-Status"), "HIT");
+  // frames of "now" pass nginx's cache by: looked up, the viewers of one robot asking at once
+  // would all but one wait on the cache lock for an entry never stored (no-cache), for
+  // proxy_cache_lock_timeout (5 s); passed by, each is drawn or taken from the replica's frame
+  // cache at once (a 160 x 120 frame: tens of milliseconds, far below 5 s even under the
+  // sanitizers on a loaded machine)
+  {
+    const std::string now_path = "/api/v1/robots/r0/frame.png?width=160&height=120";
+    std::vector<std::thread> viewers;
+    std::vector<int> status(8, 0);
+    std::vector<std::string> cache_status(8);
+    std::vector<double> took(8, 0.0);
+    for (std::size_t v = 0; v < status.size(); ++v)
+      viewers.emplace_back([&, v] {
+        const auto begin = std::chrono::steady_clock::now();
+        auto r = client(cluster.port())->Get(now_path.c_str());
+        took[v] = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+        if (r) {
+          status[v] = r->status;
+          cache_status[v] = r->get_header_value("X-Cache-Status");
+        }
+      });
+    for (auto& v : viewers) v.join();
+    for (std::size_t v = 0; v < status.size(); ++v) {
+      EXPECT_EQ(status[v], 200) << v;
+      EXPECT_EQ(cache_status[v], "BYPASS") << v;
+      EXPECT_LT(took[v], 5.0) << v;
+    }
+  }
 
   // replica-2 back on its port: it catches up from the stream and answers the same numbers
   Replica restarted("replica-2-restarted", cluster.replica_port(2), cluster.nats_url(),
@@ -251,7 +282,9 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
   ASSERT_TRUE(cluster->started()) << cluster->output();
   auto c = client(cluster->port());
   const double stamp0 = test::unix_now() - 10.0;
-  std::map<std::string, std::set<double>> acknowledged;
+  // syncs that got a 200, and those answered 503: JetStream may have stored one of those after
+  // all (a publish taken just as the server went, its acknowledgement lost with it)
+  std::map<std::string, std::set<double>> acknowledged, refused_503;
   int round = 0;
   const auto post_round = [&] {
     ++round;
@@ -263,6 +296,7 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
         acknowledged[id].insert(stamp);
       else
         ++failed;
+      if (r && r->status == 503) refused_503[id].insert(stamp);
     }
     return failed;
   };
@@ -282,6 +316,7 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
     auto r = post_sync(*c, "probe", stamp, 0);
     if (r && r->status == 200) acknowledged["probe"].insert(stamp);
     if (r && r->status == 503) {
+      refused_503["probe"].insert(stamp);
       refused = r->status;
       error = nlohmann::json::parse(r->body)["error"].get<std::string>();
       break;
@@ -320,10 +355,19 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
          std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_EQ(newest_stamps(cluster->replica_port(1)), newest_stamps(cluster->replica_port(2)));
+  // every acknowledged sync is listed, and nothing else but those answered 503
+  std::set<std::string> ids;
+  for (const auto* syncs : {&acknowledged, &refused_503})
+    for (const auto& [id, stamps] : *syncs) ids.insert(id);
   for (const int k : {1, 2})
-    for (const auto& [id, stamps] : acknowledged)
-      EXPECT_EQ(listed_stamps(cluster->replica_port(k), id), stamps)
-          << "replica-" << k << " " << id;
+    for (const std::string& id : ids) {
+      const auto listed = listed_stamps(cluster->replica_port(k), id);
+      for (const double s : acknowledged[id])
+        EXPECT_TRUE(listed.count(s)) << "replica-" << k << " lacks " << id << " @ " << s;
+      for (const double s : listed)
+        EXPECT_TRUE(acknowledged[id].count(s) || refused_503[id].count(s))
+            << "replica-" << k << " lists " << id << " @ " << s << ", never sent";
+    }
 
   // SIGTERM to the script stops everything it started and clears the pid files
   std::vector<pid_t> pids;
@@ -336,6 +380,38 @@ TEST(Cluster, SyncsAre503WhileNatsIsDownAndFlowAgainWhenItIsBack) {
   restarted.stop(SIGTERM);  // reaped here (the script signalled it)
   EXPECT_TRUE(std::filesystem::is_empty(pid_dir));
   for (const pid_t pid : pids) EXPECT_NE(::kill(pid, 0), 0) << pid << " still runs";
+}
+
+// --nats-keep N: the stream keeps each robot's newest N syncs (JetStream's MaxMsgsPerSubject,
+// set when the replica creates the stream), and GET .../syncs lists those
+TEST(Cluster, NatsKeepBoundsTheSyncsKeptPerRobot) {
+  if (const auto why = test::missing_cluster_programs(false); !why.empty()) GTEST_SKIP() << why;
+  std::filesystem::remove_all(test_dir());  // a fresh store: an existing stream is used as it is
+  test::NatsProcess nats(test_dir() / "nats");
+  ASSERT_TRUE(test::listening(nats.port()));
+  constexpr int kKeep = 5, kSyncs = 12, kOther = 3;
+  std::vector<std::string> options = kServeOptions;
+  options.insert(options.end(), {"--nats-keep", std::to_string(kKeep)});
+  Replica replica("keep", test::free_port(), nats.url(), options);
+  ASSERT_TRUE(replica.ready());
+  const double stamp0 = test::unix_now() - 20.0;
+  auto c = client(replica.port());
+  std::set<double> newest, other;
+  for (int k = 0; k < kSyncs; ++k) {
+    auto r = post_sync(*c, "kept", stamp0 + 0.5 * k, k);
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    if (k >= kSyncs - kKeep) newest.insert(stamp0 + 0.5 * k);
+  }
+  // the bound is per robot: another robot's few are all kept
+  for (int k = 0; k < kOther; ++k) {
+    auto r = post_sync(*c, "other", stamp0 + 0.5 * k, k);
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    other.insert(stamp0 + 0.5 * k);
+  }
+  EXPECT_EQ(listed_stamps(replica.port(), "kept"), newest);
+  EXPECT_EQ(listed_stamps(replica.port(), "other"), other);
 }
 
 // the deploy files are valid as they stand: nginx.conf with a private prefix, the three-node
