@@ -49,7 +49,10 @@ done
 grep -q "local-cluster.sh: http://" "$out" || { echo "bench_cluster.sh: the cluster did not start" >&2; exit 1; }
 
 echo "replicas: $replicas, $render_threads render threads each (load average $(cut -d' ' -f1-3 /proc/loadavg))"
-"$build/tests/server/pss_load" --port "$port" --pid "$(cat "$dir/pids/replica-1.pid")" "$@"
+# (the CPU time of nginx's workers is reported beside replica-1's)
+nginx_workers=$(pgrep -d, -P "$(cat "$dir/pids/nginx.pid")" || true)
+"$build/tests/server/pss_load" --port "$port" --pid "$(cat "$dir/pids/replica-1.pid")" \
+  --cpu-pids "$nginx_workers" "$@"
 if [[ $publish != 0 ]]; then
   for threads in 1 4; do
     "$build/tests/server/pss_nats_load" --nats "nats://127.0.0.1:$((port + replicas + 1))" \

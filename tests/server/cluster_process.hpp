@@ -85,6 +85,7 @@ class NatsProcess {
   }
   int port() const { return port_; }
   std::string url() const { return "nats://127.0.0.1:" + std::to_string(port_); }
+  pid_t pid() const { return process_ ? process_->pid() : -1; }  // -1: stopped
 
  private:
   std::filesystem::path dir_;

@@ -1,6 +1,7 @@
 // frame.png through the render pool, in-process on loopback: PNG frames, the ETag and 304, the
 // frame cache, identical requests sharing one render, and 503 + Retry-After when the queue is
-// full. OSMesa (or $PSS_GL).
+// full; Cache-Control: frames with an explicit t cacheable for --frame-max-age, frames of "now"
+// not. OSMesa (or $PSS_GL).
 #include <atomic>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -26,7 +27,7 @@ namespace {
 
 class RenderServerTest : public test::OfficeTest {
  protected:
-  void start(std::size_t queue_capacity = 32, int threads = 1) {
+  void start(std::size_t queue_capacity = 32, int threads = 1, HttpOptions http = {}) {
     ServiceOptions options;
     options.clock = [] { return 100.0; };
     service_ = std::make_unique<Service>(*world_, *planner_, options, metrics_);
@@ -36,7 +37,7 @@ class RenderServerTest : public test::OfficeTest {
     render.backend = gl_backend_from_env(GlBackend::osmesa);
     render.cache_mib = 8.0;
     pool_ = std::make_unique<RenderPool>(*world_, render, metrics_);
-    http_ = std::make_unique<HttpServer>(*service_, metrics_, pool_.get());
+    http_ = std::make_unique<HttpServer>(*service_, metrics_, pool_.get(), http);
     port_ = http_->bind("127.0.0.1", 0);
     http_->start();
     httplib::Client c("127.0.0.1", port_);
@@ -97,6 +98,45 @@ TEST_F(RenderServerTest, FramesCarryAnETagAndAreCached) {
   const std::string text = metrics_.prometheus();
   EXPECT_NE(text.find("pss_frame_cache_total{result=\"hit\"} 1"), std::string::npos) << text;
   EXPECT_NE(text.find("pss_frame_seconds_count 2"), std::string::npos);
+}
+
+// an explicit t is one picture until the robot's next sync: shared caches may keep it for
+// frame_max_age seconds (`--frame-max-age`, default 1); "now" moves on with the clock: no-cache
+// (still with an ETag, so a client may revalidate it)
+TEST_F(RenderServerTest, FramesWithATAreCacheableAndFramesOfNowAreNot) {
+  start();
+  for (const std::string format : {"png", "jpg"}) {
+    const std::string base = "/api/v1/robots/r/frame." + format + "?width=160&height=120";
+    auto at_t = get(base + "&t=101");
+    ASSERT_TRUE(at_t);
+    ASSERT_EQ(at_t->status, 200) << at_t->body;
+    EXPECT_EQ(at_t->get_header_value("Cache-Control"), "public, max-age=1") << format;
+    EXPECT_FALSE(at_t->get_header_value("ETag").empty()) << format;
+    auto now = get(base);
+    ASSERT_TRUE(now);
+    ASSERT_EQ(now->status, 200) << now->body;
+    EXPECT_EQ(now->get_header_value("Cache-Control"), "no-cache") << format;
+    EXPECT_FALSE(now->get_header_value("ETag").empty()) << format;
+    // a 304 of either says the same
+    auto again = get(base + "&t=101", {{"If-None-Match", at_t->get_header_value("ETag")}});
+    ASSERT_TRUE(again);
+    EXPECT_EQ(again->status, 304);
+    EXPECT_EQ(again->get_header_value("Cache-Control"), "public, max-age=1") << format;
+  }
+}
+
+TEST_F(RenderServerTest, FrameMaxAgeSetsTheCacheTimeAndZeroMakesEveryFrameNoCache) {
+  for (const int max_age : {5, 0}) {
+    HttpOptions http;
+    http.frame_max_age = max_age;
+    start(32, 1, http);
+    auto at_t = get("/api/v1/robots/r/frame.png?width=160&height=120&t=101");
+    ASSERT_TRUE(at_t);
+    ASSERT_EQ(at_t->status, 200) << at_t->body;
+    EXPECT_EQ(at_t->get_header_value("Cache-Control"),
+              max_age > 0 ? "public, max-age=" + std::to_string(max_age) : "no-cache");
+    TearDown();  // (the next start binds a server of its own)
+  }
 }
 
 TEST_F(RenderServerTest, AFullQueueAnswers503WithRetryAfter) {

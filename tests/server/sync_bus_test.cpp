@@ -2,7 +2,8 @@
 // in order (a stale expectation is refused and answered with the stream's newest), the robot's
 // older messages read back, deliveries (the newest of each robot, then every new one), and two
 // services over one stream answering the same numbers, one of them started late; UDP syncs
-// through the same path; the stream gone and back. Against a nats-server of the test's own (skipped
+// through the same path; the stream gone and back; a sync timed out while the server is paused,
+// stored after all, and its retry a duplicate. Against a nats-server of the test's own (skipped
 // when it is not installed).
 #include "pss/server/sync_bus.hpp"
 
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 
 #include <condition_variable>
 #include <map>
@@ -43,10 +45,11 @@ std::filesystem::path test_dir() {
          ::testing::UnitTest::GetInstance()->current_test_info()->name();
 }
 
-NatsOptions options_for(const test::NatsProcess& nats) {
+NatsOptions options_for(const test::NatsProcess& nats, double timeout = 2.0) {
   NatsOptions o;
   o.servers = {nats.url()};
   o.keep_per_robot = 100;
+  o.timeout = timeout;
   return o;
 }
 
@@ -208,9 +211,9 @@ class SyncBusServiceTest : public test::OfficeTest {
     Metrics metrics;
     std::unique_ptr<Service> service;
   };
-  std::unique_ptr<Replica> replica() {
+  std::unique_ptr<Replica> replica(double timeout = 2.0) {
     auto r = std::make_unique<Replica>();
-    r->bus = connect_nats(options_for(*nats_));
+    r->bus = connect_nats(options_for(*nats_, timeout));
     ServiceOptions o;
     o.bus = r->bus.get();
     o.idle_evict = 0.0;
@@ -337,6 +340,74 @@ TEST_F(SyncBusServiceTest, WithoutTheStreamSyncsAre503AndViewingGoesOn) {
   std::string text;
   ASSERT_TRUE(syncs->read(0, static_cast<std::size_t>(syncs->size()), text));
   EXPECT_NE(text.find("\"stamp\":99.0"), std::string::npos) << text;
+}
+
+// nats-server paused (SIGSTOP): the connection stays up, the publish waits for its
+// acknowledgement and gets none in time, so the sync answers 503; the server, resumed, reads the
+// publish from its socket and stores it after all. A retry of that sync is then a duplicate (the
+// replica takes the stream's newest and compares) and the stream holds it once; syncs flow again.
+TEST_F(SyncBusServiceTest, ASyncTimedOutWhileTheServerIsPausedIs503AndItsRetryIsNotStoredTwice) {
+  // a short acknowledgement time-out, so that the test pauses the server for half a second only
+  constexpr double kTimeout = 0.5;
+  auto one = replica(kTimeout);
+  ASSERT_TRUE(one->service->submit_sync("r", sync_at(90.0, 0), std::nullopt, "http").accepted);
+  const pid_t pid = nats_->pid();
+  ASSERT_GT(pid, 0);
+  // whatever happens below, the server runs again before it is stopped (a paused one would not
+  // take the SIGTERM that stops it)
+  struct Resume {
+    pid_t pid;
+    ~Resume() { ::kill(pid, SIGCONT); }
+  } resume{pid};
+  ASSERT_EQ(::kill(pid, SIGSTOP), 0);
+  // the stop takes effect a moment after kill() returns: waited for (the server is our child)
+  int stopped = 0;
+  ASSERT_EQ(::waitpid(pid, &stopped, WUNTRACED), pid);
+  ASSERT_TRUE(WIFSTOPPED(stopped));
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  std::string message;
+  try {
+    one->service->submit_sync("r", sync_at(91.0, 1), std::nullopt, "http");
+  } catch (const ServiceError& e) {
+    status = e.status();
+    message = e.what();
+  }
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(::kill(pid, SIGCONT), 0);
+  EXPECT_EQ(status, 503);
+  EXPECT_NE(message.find("did not acknowledge"), std::string::npos) << message;
+  // it waited for the time-out (less 50 ms: the client's timer may fire that much early; its
+  // start is taken just before the publish)
+  EXPECT_GE(waited, kTimeout - 0.05);
+
+  // the retry, as a client told 503 sends it: a duplicate when the paused server stored the first
+  // try once resumed, accepted when it did not; never stored twice (a few seconds: the resumed
+  // server answers at once, a loaded machine may take longer)
+  std::optional<SyncResult> retry;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!retry && std::chrono::steady_clock::now() < deadline) {
+    try {
+      retry = one->service->submit_sync("r", sync_at(91.0, 1), std::nullopt, "http");
+    } catch (const ServiceError&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  ASSERT_TRUE(retry);
+  EXPECT_TRUE(retry->accepted || retry->reason == "duplicate") << retry->reason;
+  std::printf("the sync timed out while nats-server was paused; its retry: %s\n",
+              retry->reason.c_str());
+  std::fflush(stdout);
+  EXPECT_TRUE(one->service->submit_sync("r", sync_at(92.0, 2), std::nullopt, "http").accepted);
+  // the stream holds 90, 91 and 92 once each: a publish expecting no message of r is refused and
+  // told of the newest, whose stream sequence is 3 (the stream holds robot r only)
+  const auto probe = connect_nats(options_for(*nats_));
+  const Published newest = probe->publish("r", sync_line(93.0), 0);
+  EXPECT_FALSE(newest.stored);
+  EXPECT_EQ(newest.newest.seq, 3u);
+  EXPECT_EQ(newest.newest.message.stamp, 92.0);
+  EXPECT_EQ(stamps_of(probe->tail("r", 10)), (std::vector<double>{90.0, 91.0, 92.0}));
 }
 
 }  // namespace
