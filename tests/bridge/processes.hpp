@@ -177,6 +177,14 @@ inline std::unique_ptr<Process> start_serve(const std::string& name, int port,
   return p;
 }
 
+// `pss serve` on the office with the sync token "tok" and a UDP intake as well, on udp_port (a
+// free TCP port number: the UDP one is free as well on a test machine)
+inline std::unique_ptr<Process> start_udp_serve(const std::string& name, int port, int udp_port) {
+  return start_serve(name, port,
+                     {"--world", office_manifest().string(), "--sync-token", "tok", "--udp-port",
+                      std::to_string(udp_port)});
+}
+
 // the last line of `text` that parses as a JSON object with "event": `event` ({} when none)
 inline nlohmann::json last_event(const std::string& text, const std::string& event) {
   nlohmann::json found = nlohmann::json::object();

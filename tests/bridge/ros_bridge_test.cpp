@@ -356,10 +356,8 @@ TEST_F(RosBridgeTest, SendsASyncEveryPeriodWhileOnlyTheClockMovesAndNoneWhileNot
 TEST_F(RosBridgeTest, SyncsGoByUdpWhenAsked) {
   // a server with a UDP intake, and the bridge sending there instead of by HTTP
   const int http_port = test::free_port();
-  const int udp_port = test::free_port();  // a free TCP port number; UDP's is free as well here
-  auto server = test::start_serve("ros_serve_udp", http_port,
-                                  {"--world", test::office_manifest().string(), "--sync-token",
-                                   "tok", "--udp-port", std::to_string(udp_port)});
+  const int udp_port = test::free_port();
+  auto server = test::start_udp_serve("ros_serve_udp", http_port, udp_port);
   ASSERT_TRUE(server->running()) << server->err();
   bridge_ = std::make_unique<test::Process>(
       "ros_bridge_udp",

@@ -219,10 +219,8 @@ TEST_F(Vda5050BridgeTest, KeepsGoingWhileTheServerIsDown) {
 TEST_F(Vda5050BridgeTest, SyncsGoByUdpWhenAsked) {
   // a server with a UDP intake, and a second bridge that sends there
   const int http_port = test::free_port();
-  const int udp_port = test::free_port();  // a free TCP port number; UDP's is free as well here
-  auto server = test::start_serve("vda_serve_udp", http_port,
-                                  {"--world", test::office_manifest().string(), "--sync-token",
-                                   "tok", "--udp-port", std::to_string(udp_port)});
+  const int udp_port = test::free_port();
+  auto server = test::start_udp_serve("vda_serve_udp", http_port, udp_port);
   ASSERT_TRUE(server->running()) << server->err();
   bridge_ = std::make_unique<test::Process>(
       "vda_bridge_udp", std::vector<std::string>{PSS_BINARY, "bridge", "vda5050", "--mqtt",
