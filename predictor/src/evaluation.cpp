@@ -81,16 +81,16 @@ struct ClusterSums {
 
 // Wilson's 95% score interval for a share of `samples` samples from `gaps` gaps whose
 // cluster-robust half-width is `half`: the effective sample size is the one a binomial share
-// with that half-width would have (between 1 and the samples); a share of 0 or 1 has no
-// half-width to tell it, and counts each gap once
+// with that half-width would have, at most the gaps (each gap counted once at most: otherwise a
+// share of 0.99 could get a narrower interval than one of 1, which has no half-width to tell it
+// and counts each gap once, as does a bin whose gaps all have the same share or a single gap)
 std::pair<double, double> share_interval(double share, double half, std::size_t gaps,
                                          std::size_t samples) {
   constexpr double z = 1.96;
   if (samples == 0) return {0.0, 1.0};
+  const double most = static_cast<double>(std::max<std::size_t>(gaps, 1));
   const double var = (half / z) * (half / z);
-  const double n = var > 0.0
-                       ? std::clamp(share * (1.0 - share) / var, 1.0, static_cast<double>(samples))
-                       : static_cast<double>(std::max<std::size_t>(gaps, 1));
+  const double n = var > 0.0 ? std::clamp(share * (1.0 - share) / var, 1.0, most) : most;
   const double denominator = 1.0 + z * z / n;
   const double centre = (share + z * z / (2.0 * n)) / denominator;
   const double width =

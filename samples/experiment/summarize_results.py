@@ -35,7 +35,9 @@ def outside_band(bins, lo=0.85, hi=0.98):
         share = b["within_2_spread"]
         if lo <= share <= hi:
             continue
-        low, high = b["within_2_spread_interval"]
+        # (results.json written before the interval was: the half-width either side)
+        half = b.get("within_2_spread_ci95", 0.0)
+        low, high = b.get("within_2_spread_interval", (share - half, share + half))
         # three decimals: a share of 0.849 is outside the band, though it rounds to 0.85
         out.append("%g–%g %.3f (%.2f–%.2f, %d)%s" % (b["from"], b["to"], share, low, high, b["n"],
                                                     "" if low <= hi and high >= lo else " beyond"))

@@ -78,6 +78,28 @@ TEST(ScoreRuns, TheSpreadsCalibrationHasAnIntervalOverGaps) {
     EXPECT_NEAR(first.within_2_spread_low, 0.1036, 1e-4);  // the same, by hand to 4 digits
     EXPECT_NEAR(first.within_2_spread_high, 0.9719, 1e-4);
   }
+  // one more miss never makes the interval narrower: 20 gaps of 10 samples, all within, then
+  // one sample of one gap not (the sample size is at most the gaps either way)
+  {
+    RunScore many;
+    for (int g = 0; g < 20; ++g)
+      for (int k = 0; k < 10; ++k) {
+        many.gap.push_back(0.5);
+        many.travelled.push_back(0.1);
+        many.t.push_back(g + 0.05 * k);
+        many.gap_id.push_back(static_cast<std::size_t>(g));
+      }
+    many.error.assign(1, std::vector<double>(many.gap.size(), 1.0));
+    many.predictions.assign(1, std::vector<PredictedState>(many.gap.size()));
+    for (PredictedState& p : many.predictions[0]) p.spread = 1.0;
+    const Bin all = score_runs({many}, {"pss"}).predictors[0].by_gap[0];
+    many.error[0][0] = 3.0;
+    const Bin one_miss = score_runs({many}, {"pss"}).predictors[0].by_gap[0];
+    EXPECT_DOUBLE_EQ(*all.within_2_spread, 1.0);
+    EXPECT_NEAR(all.within_2_spread_low, 20.0 / (20.0 + 1.96 * 1.96), 1e-12);  // n = 20 gaps
+    EXPECT_NEAR(*one_miss.within_2_spread, 0.995, 1e-12);
+    EXPECT_LT(one_miss.within_2_spread_low, all.within_2_spread_low);
+  }
   // bin 1-2 s: error 7 of gap 1 alone: none within, and one gap gives no interval
   const Bin& second = r.predictors[0].by_gap[1];
   EXPECT_DOUBLE_EQ(*second.within_2_spread, 0.0);

@@ -53,8 +53,9 @@ struct Bin {
   std::optional<double> within_2_spread;  // calibration: share of samples within 2 spreads,
   double within_2_spread_ci95 = 0.0;      // and its half-width over gaps as for the mean,
   // and its 95% interval: Wilson's score interval for the share with the sample size the
-  // half-width implies (the samples of a gap being alike shrink it towards the gaps); where
-  // every sample is within (or none) the half-width is 0 and the gaps are the sample size
+  // half-width implies (the samples of a gap being alike shrink it towards the gaps), at most
+  // the gaps; where the half-width is 0 (every sample within or none, a single gap, gaps all
+  // alike) the gaps are the sample size
   double within_2_spread_low = 0.0;
   double within_2_spread_high = 0.0;
 };
