@@ -46,7 +46,7 @@ MqttUrl parse_mqtt_url(std::string_view url) {
 std::string mqtt_client_id() {
   std::random_device random;
   std::uniform_int_distribution<int> digit(0, 15);
-  std::string id = "pss-bridge-";
+  std::string id = "pssbridge";
   for (int i = 0; i < 12; ++i) id += "0123456789abcdef"[digit(random)];
   return id;
 }

@@ -15,9 +15,10 @@ TEST(MqttSubscriber, EveryBridgeHasAClientIdOfItsOwn) {
   std::set<std::string> ids;
   for (int i = 0; i < 100; ++i) {
     const std::string id = mqtt_client_id();
-    EXPECT_EQ(id.rfind("pss-bridge-", 0), 0u) << id;
-    EXPECT_LE(id.size(), 23u) << id;  // what every MQTT 3.1.1 broker takes
-    for (char c : id) EXPECT_TRUE(std::isalnum(static_cast<unsigned char>(c)) || c == '-') << id;
+    EXPECT_EQ(id.rfind("pssbridge", 0), 0u) << id;
+    // what MQTT 3.1.1 says every broker must take: 1 to 23 characters of [0-9a-zA-Z]
+    EXPECT_LE(id.size(), 23u) << id;
+    for (char c : id) EXPECT_TRUE(std::isalnum(static_cast<unsigned char>(c))) << id;
     ids.insert(id);
   }
   EXPECT_EQ(ids.size(), 100u);

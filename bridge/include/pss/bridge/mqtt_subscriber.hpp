@@ -22,10 +22,11 @@ struct MqttUrl {
 };
 MqttUrl parse_mqtt_url(std::string_view url);
 
-// the MQTT client id of a bridge: `pss-bridge-` and 12 random hex digits (23 characters, the
-// most MQTT 3.1.1 brokers must take), different for every bridge. Not the process id: bridges in
-// containers all run as pid 1, and a broker closes the older of two connections with one id, so
-// two of them would take turns throwing each other off.
+// the MQTT client id of a bridge: `pssbridge` and 12 random hex digits (21 characters of
+// [0-9a-z], within what MQTT 3.1.1 says every broker must take: 1 to 23 of [0-9a-zA-Z]),
+// different for every bridge. Not the process id: bridges in containers all run as pid 1, and a
+// broker closes the older of two connections with one id, so two of them would take turns
+// throwing each other off.
 std::string mqtt_client_id();
 
 class MqttSubscriber {
