@@ -114,9 +114,9 @@ inline bool on_path(const std::string& program) {
   return std::system(("command -v " + program + " >/dev/null 2>&1").c_str()) == 0;
 }
 
-// a loopback TCP port nobody listens on now
-inline int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+// a loopback TCP (or, with `type` SOCK_DGRAM, UDP) port nobody listens on now
+inline int free_port(int type = SOCK_STREAM) {
+  const int fd = ::socket(AF_INET, type, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
@@ -177,8 +177,8 @@ inline std::unique_ptr<Process> start_serve(const std::string& name, int port,
   return p;
 }
 
-// `pss serve` on the office with the sync token "tok" and a UDP intake as well, on udp_port (a
-// free TCP port number: the UDP one is free as well on a test machine)
+// `pss serve` on the office with the sync token "tok" and a UDP intake as well, on udp_port
+// (free_port(SOCK_DGRAM))
 inline std::unique_ptr<Process> start_udp_serve(const std::string& name, int port, int udp_port) {
   return start_serve(name, port,
                      {"--world", office_manifest().string(), "--sync-token", "tok", "--udp-port",

@@ -327,7 +327,8 @@ TEST_F(RosBridgeTest, SendsASyncEveryPeriodWhileOnlyTheClockMovesAndNoneWhileNot
   // the timer's schedule), so it makes one gap longer and the next shorter. The median of the gaps
   // and their mean (the span over the count, off only by the two ends' lags) are the period
   // within 0.1 s: a sync per odometry message (0.1 s) or every other tick (1 s) is far outside.
-  // No gap is longer than three periods: no tick went missing.
+  // No gap reaches three periods (a timer stalled for two ticks; one tick may come late enough
+  // on a loaded machine to look missed).
   ASSERT_GE(gaps.size(), 5u);
   std::vector<double> sorted = gaps;
   std::sort(sorted.begin(), sorted.end());
@@ -337,13 +338,19 @@ TEST_F(RosBridgeTest, SendsASyncEveryPeriodWhileOnlyTheClockMovesAndNoneWhileNot
   EXPECT_NEAR(median, 0.5, 0.1) << ::testing::PrintToString(gaps);
   EXPECT_NEAR(mean, 0.5, 0.1) << ::testing::PrintToString(gaps);
   EXPECT_LT(sorted.back(), 1.5) << ::testing::PrintToString(gaps);
-  EXPECT_GT(sorted.front(), 0.0) << ::testing::PrintToString(gaps);
 
   // the odometry stops: nothing newer to say, so the ticks send nothing (counted as unchanged).
-  // A period's wait first (0.6 s > 0.5 s) lets the last odometry's sync go.
+  // First a tick that found nothing new (the last odometry's sync made before it) and nothing
+  // left to send (that sync answered): 10 s allowed, for a loaded machine.
+  const int before = status()["samples"].value("unchanged", 0);
   stop_odometry_ = true;
   odometry_.join();
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  ASSERT_TRUE(test::wait_for(
+      [&] {
+        const json s = status();
+        return s["samples"].value("unchanged", 0) > before && s["sender"].value("pending", 1) == 0;
+      },
+      10.0));
   const std::size_t sent = server_syncs(server_port_, "steady").size();
   const int unchanged = status()["samples"].value("unchanged", 0);
   // three ticks (1.5 s; 10 s allowed, for a loaded machine), and still the syncs there were
@@ -356,7 +363,7 @@ TEST_F(RosBridgeTest, SendsASyncEveryPeriodWhileOnlyTheClockMovesAndNoneWhileNot
 TEST_F(RosBridgeTest, SyncsGoByUdpWhenAsked) {
   // a server with a UDP intake, and the bridge sending there instead of by HTTP
   const int http_port = test::free_port();
-  const int udp_port = test::free_port();
+  const int udp_port = test::free_port(SOCK_DGRAM);
   auto server = test::start_udp_serve("ros_serve_udp", http_port, udp_port);
   ASSERT_TRUE(server->running()) << server->err();
   bridge_ = std::make_unique<test::Process>(

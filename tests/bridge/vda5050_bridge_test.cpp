@@ -219,7 +219,7 @@ TEST_F(Vda5050BridgeTest, KeepsGoingWhileTheServerIsDown) {
 TEST_F(Vda5050BridgeTest, SyncsGoByUdpWhenAsked) {
   // a server with a UDP intake, and a second bridge that sends there
   const int http_port = test::free_port();
-  const int udp_port = test::free_port();
+  const int udp_port = test::free_port(SOCK_DGRAM);
   auto server = test::start_udp_serve("vda_serve_udp", http_port, udp_port);
   ASSERT_TRUE(server->running()) << server->err();
   bridge_ = std::make_unique<test::Process>(
