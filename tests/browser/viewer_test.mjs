@@ -61,7 +61,8 @@ try {
   })()`);
   // the spread of the real state?spread=1 reply the page got: in the caption as "±S m", and on
   // the plan as a disc round the robot: 16 points 1 px inside its edge (between the heading line's
-  // directions) change when it is drawn. The disc's fill alone (0.18 of a light blue over the
+  // directions) change when it is drawn, 16 points 2 px outside it do not (a disc of that radius,
+  // not a larger one). The disc's fill alone (0.18 of a light blue over the
   // plan's beige or white) changes a pixel by 30 or more in r + g + b, and nothing else differs
   // between the two draws: 20 tells the disc from no disc. The spread grows with the time since
   // the sync: waited for until the disc reaches 2 px beyond the robot's marker (drawn over it).
@@ -72,29 +73,29 @@ try {
     const radius = s.spread * planScale(c);
     const marker = Math.max(view.robotRadius * planScale(c), 9) + 1.5;  // drawRobot's, its stroke
     const [cx, cy] = planPoint(c, s.x, s.y);
-    const ring = () => {
+    const ring = (r) => {
       const out = [];
       for (let k = 0; k < 16; ++k) {
         const a = s.theta + 2 * Math.PI * (k + 0.5) / 16;
-        const px = cx + (radius - 1) * Math.cos(a), py = cy - (radius - 1) * Math.sin(a);
+        const px = cx + r * Math.cos(a), py = cy - r * Math.sin(a);
         out.push(Array.from(g.getImageData(Math.floor(px), Math.floor(py), 1, 1).data));
       }
       return out;
     };
     drawPlan();
-    const shown = ring();
+    const shown = ring(radius - 1), shown_outside = ring(radius + 2);
     view.selected = Object.assign({}, s, { spread: undefined });
     drawPlan();
-    const without = ring();
+    const without = ring(radius - 1), without_outside = ring(radius + 2);
     view.selected = s;
     drawPlan();
-    let differ = 0;
-    shown.forEach((a, i) => {
-      const b = without[i];
-      if (Math.abs(a[0] - b[0]) + Math.abs(a[1] - b[1]) + Math.abs(a[2] - b[2]) > 20) ++differ;
-    });
+    const changed = (xs, ys) => xs.filter((a, i) => {
+      const b = ys[i];
+      return Math.abs(a[0] - b[0]) + Math.abs(a[1] - b[1]) + Math.abs(a[2] - b[2]) > 20;
+    }).length;
+    const differ = changed(shown, without), differ_outside = changed(shown_outside, without_outside);
     return { spread: s.spread, text: "±" + s.spread.toFixed(2) + " m", radius_px: radius,
-             marker_px: marker, differ, total: shown.length,
+             marker_px: marker, differ, differ_outside, total: shown.length,
              caption: document.getElementById("left-caption").textContent };
   })()`, (v) => v && v.caption.includes(v.text) && v.radius_px >= v.marker_px + 2, 30);
   // and a larger spread than the reply's is drawn as a larger disc: pixels 1 m from the robot,

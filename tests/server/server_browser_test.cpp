@@ -111,6 +111,7 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
   // the spread of the real state?spread=1 reply the page got (PSS's, growing with the time since
   // the sync: the page waited for a disc wider than the robot's marker): the caption shows it as
   // "±S m", and its disc is drawn just inside S from the robot at every one of 16 points round it
+  // and at none of 16 points 2 px beyond S (that radius, not a larger one)
   const auto& reply = result["reply_spread"];
   ASSERT_TRUE(reply.is_object()) << output;
   EXPECT_GT(reply["spread"].get<double>(), 0.0) << reply.dump();
@@ -119,6 +120,7 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
       << reply.dump();
   EXPECT_GT(reply["radius_px"].get<double>(), reply["marker_px"].get<double>()) << reply.dump();
   EXPECT_EQ(reply["differ"], reply["total"]) << reply.dump();
+  EXPECT_EQ(reply["differ_outside"], 0) << reply.dump();
   // a larger spread, a larger disc: every pixel 1 m from the robot changes under a 1.5 m spread
   // (a translucent blue over the plan); without one nothing is drawn there
   EXPECT_EQ(result["spread"]["differ"], result["spread"]["total"]) << result["spread"].dump();
