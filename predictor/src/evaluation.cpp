@@ -20,6 +20,7 @@ constexpr double kDistanceBin = 0.5;
 constexpr double kPooledFrom = 6.0;  // s: the pooled comparison covers gaps from here to 20 s
 constexpr int kBootstrap = 2000;     // resamples of the pooled ratio's interval
 constexpr double kSnap = 1e-3;       // s: a query this close to a truth sample is at it
+constexpr double kZ95 = 1.96;        // the normal quantile of two-sided 95% intervals
 
 // The samples of one bin grouped by gap: the sum and count per gap, in the order gaps come
 // (the samples of one gap are contiguous within a bin: time and distance only grow in a gap).
@@ -51,22 +52,26 @@ struct ClusterSums {
     double total = 0.0;
     for (double s : sum) total += s;
     b.mean = total / static_cast<double>(b.samples);
-    b.ci95 = half_width(sum, b.mean, b.samples);
+    b.ci95 = kZ95 * std::sqrt(variance(sum, b.mean, b.samples));
     return b;
   }
 
-  // the share of the samples within 2 spreads, with its half-width over gaps the same way
-  std::pair<double, double> within_share(std::size_t samples) const {
+  // the calibration: the share of the samples within 2 spreads, with its half-width over gaps
+  // as for the mean, and its Wilson interval
+  void fill_within_share(Bin& b) const {
     std::size_t total = 0;
     for (std::size_t w : within) total += w;
-    const double share = static_cast<double>(total) / static_cast<double>(samples);
-    return {share, half_width(within, share, samples)};
+    const double share = static_cast<double>(total) / static_cast<double>(b.samples);
+    const double var = variance(within, share, b.samples);
+    b.within_2_spread = share;
+    b.within_2_spread_ci95 = kZ95 * std::sqrt(var);
+    std::tie(b.within_2_spread_low, b.within_2_spread_high) = share_interval(share, var);
   }
 
-  // 1.96 cluster-robust standard errors of the mean `mean` of `samples` samples whose sums per
-  // gap are `sums`: G/(G-1) sum_g (S_g - mean n_g)^2 / N^2; none from a single gap
+  // The cluster-robust variance of the mean `mean` of `samples` samples whose sums per gap are
+  // `sums`: G/(G-1) sum_g (S_g - mean n_g)^2 / N^2; none from a single gap.
   template <typename Sum>
-  double half_width(const std::vector<Sum>& sums, double mean, std::size_t samples) const {
+  double variance(const std::vector<Sum>& sums, double mean, std::size_t samples) const {
     if (sums.size() < 2) return 0.0;
     double r2 = 0.0;
     for (std::size_t g = 0; g < sums.size(); ++g) {
@@ -74,29 +79,24 @@ struct ClusterSums {
       r2 += r * r;
     }
     const double n = static_cast<double>(sums.size());
-    const double var = n / (n - 1.0) * r2 / (static_cast<double>(samples) * samples);
-    return 1.96 * std::sqrt(var);
+    return n / (n - 1.0) * r2 / (static_cast<double>(samples) * samples);
+  }
+
+  // Wilson's 95% score interval for a share whose cluster-robust variance is `var`: the
+  // effective sample size is the one a binomial share with that variance would have, at most
+  // the gaps (each gap counted once at most: otherwise a share of 0.99 could get a narrower
+  // interval than one of 1, which has no variance to tell it and counts each gap once, as does
+  // a bin whose gaps all have the same share or a single gap)
+  std::pair<double, double> share_interval(double share, double var) const {
+    const double most = static_cast<double>(std::max<std::size_t>(sum.size(), 1));
+    const double n = var > 0.0 ? std::clamp(share * (1.0 - share) / var, 1.0, most) : most;
+    const double z2 = kZ95 * kZ95, denominator = 1.0 + z2 / n;
+    const double centre = (share + z2 / (2.0 * n)) / denominator;
+    const double width =
+        kZ95 / denominator * std::sqrt(share * (1.0 - share) / n + z2 / (4.0 * n * n));
+    return {std::max(0.0, centre - width), std::min(1.0, centre + width)};
   }
 };
-
-// Wilson's 95% score interval for a share of `samples` samples from `gaps` gaps whose
-// cluster-robust half-width is `half`: the effective sample size is the one a binomial share
-// with that half-width would have, at most the gaps (each gap counted once at most: otherwise a
-// share of 0.99 could get a narrower interval than one of 1, which has no half-width to tell it
-// and counts each gap once, as does a bin whose gaps all have the same share or a single gap)
-std::pair<double, double> share_interval(double share, double half, std::size_t gaps,
-                                         std::size_t samples) {
-  constexpr double z = 1.96;
-  if (samples == 0) return {0.0, 1.0};
-  const double most = static_cast<double>(std::max<std::size_t>(gaps, 1));
-  const double var = (half / z) * (half / z);
-  const double n = var > 0.0 ? std::clamp(share * (1.0 - share) / var, 1.0, most) : most;
-  const double denominator = 1.0 + z * z / n;
-  const double centre = (share + z * z / (2.0 * n)) / denominator;
-  const double width =
-      z / denominator * std::sqrt(share * (1.0 - share) / n + z * z / (4.0 * n * n));
-  return {std::max(0.0, centre - width), std::min(1.0, centre + width)};
-}
 
 int gap_bin(double gap) {
   const int g = static_cast<int>(std::floor(gap / kGapBin));
@@ -280,13 +280,7 @@ EvaluationResult score_runs(std::vector<RunScore> runs, const std::vector<std::s
     });
     for (int k = 0; k < kGapBins; ++k) {
       Bin b = by_gap[k].bin(k * kGapBin, (k + 1) * kGapBin);
-      if (has_spread && b.samples > 0) {
-        const auto [share, half] = by_gap[k].within_share(b.samples);
-        b.within_2_spread = share;
-        b.within_2_spread_ci95 = half;
-        std::tie(b.within_2_spread_low, b.within_2_spread_high) =
-            share_interval(share, half, b.n, b.samples);
-      }
+      if (has_spread && b.samples > 0) by_gap[k].fill_within_share(b);
       r.by_gap.push_back(b);
     }
     for (int k = 0; k < kDistanceBins; ++k)

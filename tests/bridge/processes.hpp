@@ -149,13 +149,20 @@ inline bool wait_for(const std::function<bool()>& done, double timeout_s) {
   return done();
 }
 
-// GET on loopback: the JSON body of a 200, else nothing
-inline std::optional<nlohmann::json> get_json(int port, const std::string& path) {
+// GET on loopback: the body of a 200, else nothing
+inline std::optional<std::string> get_text(int port, const std::string& path) {
   httplib::Client c("127.0.0.1", port);
   c.set_read_timeout(30, 0);
   const auto r = c.Get(path);
   if (!r || r->status != 200) return std::nullopt;
-  return nlohmann::json::parse(r->body, nullptr, false);
+  return r->body;
+}
+
+// the same, its body as JSON
+inline std::optional<nlohmann::json> get_json(int port, const std::string& path) {
+  const auto text = get_text(port, path);
+  if (!text) return std::nullopt;
+  return nlohmann::json::parse(*text, nullptr, false);
 }
 
 // the robot's entry of GET /api/v1/robots, or null

@@ -25,18 +25,10 @@ namespace {
 
 using nlohmann::json;
 
-// GET on loopback: the body of a 200, else ""
-std::string get_text(int port, const std::string& path) {
-  httplib::Client c("127.0.0.1", port);
-  c.set_read_timeout(30, 0);
-  const auto r = c.Get(path);
-  return r && r->status == 200 ? r->body : std::string();
-}
-
 // the robot's syncs as the server keeps them (GET /api/v1/robots/ID/syncs, NDJSON), oldest first
 std::vector<json> server_syncs(int port, const std::string& robot) {
   std::vector<json> out;
-  std::istringstream in(get_text(port, "/api/v1/robots/" + robot + "/syncs"));
+  std::istringstream in(test::get_text(port, "/api/v1/robots/" + robot + "/syncs").value_or(""));
   for (std::string line; std::getline(in, line);)
     if (auto j = json::parse(line, nullptr, false); j.is_object()) out.push_back(j);
   return out;
@@ -44,7 +36,7 @@ std::vector<json> server_syncs(int port, const std::string& robot) {
 
 // a counter of the server's /metrics: the number after `series ` (0 when absent)
 double metric(int port, const std::string& series) {
-  const std::string text = get_text(port, "/metrics");
+  const std::string text = test::get_text(port, "/metrics").value_or("");
   const auto at = text.find("\n" + series + " ");
   return at == std::string::npos ? 0.0 : std::atof(text.c_str() + at + series.size() + 2);
 }
