@@ -30,6 +30,9 @@ constexpr auto kCatchUp = std::chrono::seconds(60);
 // the live consumer's heartbeat: a consumer lost with a restarted server is noticed (and re-made
 // by the library) within a few of them
 constexpr std::int64_t kHeartbeatNanos = kNanosPerSecond;
+// at start-up a JetStream request that times out (a server just started, a loaded machine) is
+// asked again for this long before the replica gives up
+constexpr auto kStartupPatience = std::chrono::seconds(30);
 
 std::string nats_text(natsStatus s) {
   const char* last = nats_GetLastError(nullptr);
@@ -97,7 +100,10 @@ class NatsSyncBus : public SyncBus {
     {
       jsStreamInfo* si = nullptr;
       jsErrCode jerr = static_cast<jsErrCode>(0);
-      const natsStatus s = js_GetStreamInfo(&si, js_, kStream, nullptr, &jerr);
+      const auto deadline = std::chrono::steady_clock::now() + kStartupPatience;
+      natsStatus s = NATS_TIMEOUT;
+      while (s == NATS_TIMEOUT && std::chrono::steady_clock::now() < deadline)
+        s = js_GetStreamInfo(&si, js_, kStream, nullptr, &jerr);
       if (s != NATS_OK)
         throw Error("--nats: cannot read the stream " + std::string(kStream) + ": " + nats_text(s));
       last = si->State.LastSeq;
@@ -236,38 +242,46 @@ class NatsSyncBus : public SyncBus {
   }
 
   void ensure_stream() {
-    // there already (another replica made it, or an operator with other limits): kept as it is
-    jsStreamInfo* si = nullptr;
-    jsErrCode jerr = static_cast<jsErrCode>(0);
-    natsStatus s = js_GetStreamInfo(&si, js_, kStream, nullptr, &jerr);
-    if (s == NATS_OK) {
-      jsStreamInfo_Destroy(si);
-      return;
+    const auto deadline = std::chrono::steady_clock::now() + kStartupPatience;
+    const auto again = [&](natsStatus s) {
+      return s == NATS_TIMEOUT && std::chrono::steady_clock::now() < deadline;
+    };
+    for (;;) {
+      // there already (another replica made it, or an operator with other limits): kept as it is
+      jsStreamInfo* si = nullptr;
+      jsErrCode jerr = static_cast<jsErrCode>(0);
+      natsStatus s = js_GetStreamInfo(&si, js_, kStream, nullptr, &jerr);
+      if (s == NATS_OK) {
+        jsStreamInfo_Destroy(si);
+        return;
+      }
+      if (again(s)) continue;
+      if (jerr == JSNotEnabledErr || jerr == JSNotEnabledForAccountErr || s == NATS_NO_RESPONDERS)
+        fail("--nats: JetStream is not enabled on " + joined() + " (nats-server --jetstream)");
+      if (s != NATS_NOT_FOUND && jerr != JSStreamNotFoundErr)
+        fail("--nats: cannot read the stream " + std::string(kStream) + ": " + nats_text(s));
+      // made here: one subject per robot, its newest messages kept
+      jsStreamConfig sc;
+      jsStreamConfig_Init(&sc);
+      const char* subjects[] = {kSubjects};
+      sc.Name = kStream;
+      sc.Description = "PSS sync messages, pss.sync.<robot>";
+      sc.Subjects = subjects;
+      sc.SubjectsLen = 1;
+      sc.MaxMsgsPerSubject = options_.keep_per_robot;
+      sc.Storage = js_FileStorage;
+      sc.Replicas = options_.stream_replicas;
+      sc.Discard = js_DiscardOld;
+      jerr = static_cast<jsErrCode>(0);
+      s = js_AddStream(&si, js_, &sc, nullptr, &jerr);
+      if (s == NATS_OK) {
+        jsStreamInfo_Destroy(si);
+        return;
+      }
+      if (jerr == JSStreamNameExistErr) return;  // another replica was quicker
+      if (again(s)) continue;                    // made or not: read it again
+      fail("--nats: cannot create the stream " + std::string(kStream) + ": " + nats_text(s));
     }
-    if (jerr == JSNotEnabledErr || jerr == JSNotEnabledForAccountErr || s == NATS_NO_RESPONDERS)
-      fail("--nats: JetStream is not enabled on " + joined() + " (nats-server --jetstream)");
-    if (s != NATS_NOT_FOUND && jerr != JSStreamNotFoundErr)
-      fail("--nats: cannot read the stream " + std::string(kStream) + ": " + nats_text(s));
-    // made here: one subject per robot, its newest messages kept
-    jsStreamConfig sc;
-    jsStreamConfig_Init(&sc);
-    const char* subjects[] = {kSubjects};
-    sc.Name = kStream;
-    sc.Description = "PSS sync messages, pss.sync.<robot>";
-    sc.Subjects = subjects;
-    sc.SubjectsLen = 1;
-    sc.MaxMsgsPerSubject = options_.keep_per_robot;
-    sc.Storage = js_FileStorage;
-    sc.Replicas = options_.stream_replicas;
-    sc.Discard = js_DiscardOld;
-    jerr = static_cast<jsErrCode>(0);
-    s = js_AddStream(&si, js_, &sc, nullptr, &jerr);
-    if (s == NATS_OK) {
-      jsStreamInfo_Destroy(si);
-      return;
-    }
-    if (jerr == JSStreamNameExistErr) return;  // another replica was quicker
-    fail("--nats: cannot create the stream " + std::string(kStream) + ": " + nats_text(s));
   }
 
   // the stream's newest message of the robot
