@@ -228,14 +228,18 @@ Cell snap_goal(const detail::PlannerMap& m, const Eigen::Vector2d& goal) {
 // ValueFunction
 
 ValueFunction::ValueFunction(std::shared_ptr<const detail::PlannerMap> map, Cell goal_cell,
-                             std::vector<std::uint32_t> cost, std::size_t reachable_count,
-                             std::uint32_t bound)
+                             Window window, std::vector<std::uint32_t> cost,
+                             std::size_t reachable_count, std::uint32_t bound)
     : map_(std::move(map)),
       goal_cell_(goal_cell),
       goal_(map_->inflated.center_of(goal_cell)),
+      padded_width_(static_cast<std::size_t>(map_->padded_width)),
+      window_(window),
       cost_(std::move(cost)),
       reachable_count_(reachable_count),
-      bound_(bound) {}
+      bound_(bound) {
+  assert(cost_.size() == window_.width * window_.height);
+}
 
 double ValueFunction::bound() const {
   return complete() ? kInf : bound_ * map_->metres_per_unit;
@@ -243,7 +247,7 @@ double ValueFunction::bound() const {
 
 double ValueFunction::value(Cell c) const {
   if (!map_->inflated.in_bounds(c)) return kInf;
-  const std::uint32_t v = cost_[map_->padded(c)];
+  const std::uint32_t v = raw(map_->padded(c));
   return v == kUnreached ? kInf : v * map_->metres_per_unit;
 }
 
@@ -278,8 +282,19 @@ struct ValueIterationPlanner::Cache {
   std::size_t misses = 0;
 };
 
+// The grids computations run in, kept between them: every value kUnreached and every bucket
+// empty while idle.
+struct ValueIterationPlanner::Scratch {
+  struct Grid {
+    std::vector<std::uint32_t> cost;                  // per cell of the padded grid
+    std::vector<std::vector<std::uint32_t>> buckets;  // the bucket queue
+  };
+  std::mutex mutex;
+  std::vector<std::unique_ptr<Grid>> idle;
+};
+
 ValueIterationPlanner::ValueIterationPlanner(const World& world, PlannerParams params)
-    : params_(params), cache_(std::make_unique<Cache>()) {
+    : params_(params), cache_(std::make_unique<Cache>()), scratch_(std::make_unique<Scratch>()) {
   // check the parameters
   const auto bad = [](const char* what) { throw Error(std::string("planner: ") + what); };
   if (!std::isfinite(params_.inflation)) bad("inflation must be a finite number");
@@ -360,33 +375,48 @@ namespace {
 // Dijkstra from the goal cell with a circular bucket queue (all move costs are integers in
 // [1, max_move_cost], so max_move_cost + 1 buckets hold every pending value). With a start
 // cell, it stops once every cell up to the start's value plus the margin is settled and clears
-// the values beyond; `bound` tells where it stopped (kUnbounded: it ran to completion).
-std::vector<std::uint32_t> dijkstra(const detail::PlannerMap& m, Cell goal_cell,
-                                    std::optional<std::size_t> start_cell, double margin_m,
-                                    std::size_t& settled, std::uint32_t& bound) {
-  std::vector<std::uint32_t> cost(m.cells.size(), kUnreached);
+// the values beyond; `bound` tells where it stopped (kUnbounded: it ran to completion). It runs
+// in `scratch` and leaves it as it found it (every value kUnreached, every bucket empty); the
+// values it gives are those of the rectangle of the cells it settled.
+struct Settled {
+  ValueFunction::Window window;
+  std::vector<std::uint32_t> cost;  // of the window, row by row
+  std::size_t count = 0;            // the cells settled
+  std::uint32_t bound = ValueFunction::kUnbounded;
+};
+
+Settled dijkstra(const detail::PlannerMap& m, Cell goal_cell, std::optional<std::size_t> start_cell,
+                 double margin_m, std::vector<std::uint32_t>& cost,
+                 std::vector<std::vector<std::uint32_t>>& buckets) {
+  assert(cost.size() == m.cells.size());
   std::size_t bucket_count = 1;
   while (bucket_count <= m.max_move_cost) bucket_count *= 2;
   const std::size_t mask = bucket_count - 1;
-  std::vector<std::vector<std::uint32_t>> buckets(bucket_count);
+  if (buckets.size() < bucket_count) buckets.resize(bucket_count);
+  const auto pw = static_cast<std::size_t>(m.padded_width);
   const auto start = static_cast<std::uint32_t>(m.padded(goal_cell));
   cost[start] = 0;
   buckets[0].push_back(start);
   std::size_t pending = 1;
-  settled = 0;
-  bound = ValueFunction::kUnbounded;
+  Settled out;
+  // the settled cells' rectangle
+  std::size_t x_lo = start % pw, x_hi = x_lo, y_lo = start / pw, y_hi = y_lo;
   for (std::uint32_t current = 0; pending > 0; ++current) {
-    if (current > bound) break;
+    if (current > out.bound) break;
     std::vector<std::uint32_t>& bucket = buckets[current & mask];
     // cells pushed while this bucket is scanned land in other buckets (costs are >= 1)
     for (std::size_t b = 0; b < bucket.size(); ++b) {
       const std::uint32_t i = bucket[b];
       if (cost[i] != current) continue;  // superseded by a cheaper entry
-      ++settled;
-      if (start_cell && i == *start_cell && bound == ValueFunction::kUnbounded) {
+      ++out.count;
+      x_lo = std::min<std::size_t>(x_lo, i % pw);
+      x_hi = std::max<std::size_t>(x_hi, i % pw);
+      y_lo = std::min<std::size_t>(y_lo, i / pw);
+      y_hi = std::max<std::size_t>(y_hi, i / pw);
+      if (start_cell && i == *start_cell && out.bound == ValueFunction::kUnbounded) {
         const double value_m = current * m.metres_per_unit;
         const double extra = std::max(margin_m, 0.5 * value_m) / m.metres_per_unit;
-        bound = static_cast<std::uint32_t>(
+        out.bound = static_cast<std::uint32_t>(
             std::min<double>(current + extra, ValueFunction::kUnbounded - 1.0));
       }
       const detail::MoveCell& c = m.cells[i];
@@ -406,35 +436,64 @@ std::vector<std::uint32_t> dijkstra(const detail::PlannerMap& m, Cell goal_cell,
     pending -= bucket.size();
     bucket.clear();
   }
-  // stopped at the bound: values beyond it are not final, so they are not values at all
-  if (bound != ValueFunction::kUnbounded) {
-    for (auto& v : cost)
-      if (v != kUnreached && v > bound) v = kUnreached;
+  for (auto& bucket : buckets) bucket.clear();  // those beyond the bound
+
+  // the settled rectangle's values (stopped at the bound, values beyond it are not final, so
+  // they are not values at all); then the scratch reset where values were written: into the
+  // settled cells and their neighbours, none of them padding (it allows no moves)
+  out.window = {x_lo, y_lo, x_hi - x_lo + 1, y_hi - y_lo + 1};
+  out.cost.resize(out.window.width * out.window.height);
+  for (std::size_t y = y_lo; y <= y_hi; ++y) {
+    const std::uint32_t* row = cost.data() + y * pw + x_lo;
+    std::uint32_t* into = out.cost.data() + (y - y_lo) * out.window.width;
+    for (std::size_t x = 0; x < out.window.width; ++x)
+      into[x] = row[x] > out.bound ? kUnreached : row[x];
   }
-  return cost;
+  assert(x_lo >= 1 && y_lo >= 1 && x_hi + 2 <= pw && (y_hi + 2) * pw <= cost.size());
+  for (std::size_t y = y_lo - 1; y <= y_hi + 1; ++y)
+    std::fill_n(cost.begin() + static_cast<std::ptrdiff_t>(y * pw + x_lo - 1), x_hi - x_lo + 3,
+                kUnreached);
+  return out;
 }
 
 }  // namespace
 
+std::unique_ptr<ValueFunction> ValueIterationPlanner::compute(
+    Cell goal_cell, std::optional<std::size_t> start) const {
+  // an idle scratch grid, or a new one
+  std::unique_ptr<Scratch::Grid> grid;
+  {
+    std::lock_guard lock(scratch_->mutex);
+    if (!scratch_->idle.empty()) {
+      grid = std::move(scratch_->idle.back());
+      scratch_->idle.pop_back();
+    }
+  }
+  if (!grid) {
+    grid = std::make_unique<Scratch::Grid>();
+    grid->cost.assign(map_->cells.size(), kUnreached);
+  }
+  Settled settled =
+      dijkstra(*map_, goal_cell, start, params_.bounded_margin, grid->cost, grid->buckets);
+  {
+    std::lock_guard lock(scratch_->mutex);
+    scratch_->idle.push_back(std::move(grid));
+  }
+  return std::make_unique<ValueFunction>(map_, goal_cell, settled.window, std::move(settled.cost),
+                                         settled.count, settled.bound);
+}
+
 std::shared_ptr<const ValueFunction> ValueIterationPlanner::compute_value_function(
     const Eigen::Vector2d& goal) const {
-  const Cell goal_cell = snap_goal(*map_, goal);
-  std::size_t settled = 0;
-  std::uint32_t bound = 0;
-  auto cost = dijkstra(*map_, goal_cell, std::nullopt, 0.0, settled, bound);
-  return std::make_shared<const ValueFunction>(map_, goal_cell, std::move(cost), settled);
+  return compute(snap_goal(*map_, goal), std::nullopt);
 }
 
 std::shared_ptr<const ValueFunction> ValueIterationPlanner::compute_value_function(
     const Eigen::Vector2d& goal, const Eigen::Vector2d& from) const {
   const Cell goal_cell = snap_goal(*map_, goal);
   const auto start = map_->start_cell(from);
-  std::size_t settled = 0;
-  std::uint32_t bound = 0;
-  auto cost = dijkstra(*map_, goal_cell,
-                       start ? std::optional<std::size_t>(map_->padded(*start)) : std::nullopt,
-                       params_.bounded_margin, settled, bound);
-  return std::make_shared<const ValueFunction>(map_, goal_cell, std::move(cost), settled, bound);
+  return compute(goal_cell,
+                 start ? std::optional<std::size_t>(map_->padded(*start)) : std::nullopt);
 }
 
 std::shared_ptr<const ValueFunction> ValueIterationPlanner::value_function(
@@ -485,18 +544,23 @@ std::shared_ptr<const ValueFunction> ValueIterationPlanner::cached(
   }
 
   // compute outside the lock, so that other goals are served meanwhile; counted while alive
-  const Eigen::Vector2d centre = map_->inflated.center_of(goal_cell);
-  std::shared_ptr<const ValueFunction> computed =
-      from != nullptr ? compute_value_function(centre, *from) : compute_value_function(centre);
+  // (the deleter frees it when the last holder lets go: the weak pointers of handed_out keep
+  // the deleter itself, so it must not own the value function)
+  std::optional<std::size_t> start;
+  if (from != nullptr) {
+    if (const auto c = map_->start_cell(*from)) start = map_->padded(*c);
+  }
+  std::unique_ptr<ValueFunction> computed = compute(goal_cell, start);
   const std::size_t bytes = computed->bytes();
   std::shared_ptr<Cache::Alive> alive = cache.alive;
   alive->count += 1;
   alive->bytes += bytes;
-  const ValueFunction* raw = computed.get();
-  std::shared_ptr<const ValueFunction> vf(raw, [computed, alive, bytes](const ValueFunction*) {
-    alive->count -= 1;
-    alive->bytes -= bytes;
-  });
+  std::shared_ptr<const ValueFunction> vf(computed.release(),
+                                          [alive, bytes](const ValueFunction* done) {
+                                            delete done;
+                                            alive->count -= 1;
+                                            alive->bytes -= bytes;
+                                          });
 
   // insert (unless another thread was faster with one that covers as much), then keep to the
   // budget

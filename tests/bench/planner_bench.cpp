@@ -43,6 +43,41 @@ void BM_PlannerValueFunctionWillow(benchmark::State& state) {
 }
 BENCHMARK(BM_PlannerValueFunctionWillow)->Unit(benchmark::kMillisecond);
 
+// what a sync costs the planner: the values for a goal a few metres from the robot (bounded by
+// the robot's value and the margin), no cache, on the willow map
+void BM_PlannerBoundedValueFunctionWillow(benchmark::State& state) {
+  if (willow() == nullptr) {
+    state.SkipWithError("../shared/data/willow is absent");
+    return;
+  }
+  const ValueIterationPlanner planner(*willow());
+  // pairs of free points 4-8 m apart that reach each other
+  const auto points = free_points(planner, 400);
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> pairs;
+  for (std::size_t a = 0; a < points.size() && pairs.size() < 16; ++a) {
+    for (std::size_t b = a + 1; b < points.size(); ++b) {
+      const double d = (points[a] - points[b]).norm();
+      if (d < 4.0 || d > 8.0 || !planner.value_function(points[b])->reachable(points[a])) continue;
+      pairs.emplace_back(points[a], points[b]);
+      break;
+    }
+  }
+  if (pairs.empty()) {
+    state.SkipWithError("no pair of points 4-8 m apart");
+    return;
+  }
+  std::size_t i = 0, settled = 0;
+  for (auto _ : state) {
+    const auto& [from, goal] = pairs[i++ % pairs.size()];
+    const auto vf = planner.compute_value_function(goal, from);
+    settled = vf->reachable_count();
+    benchmark::DoNotOptimize(vf.get());
+  }
+  state.counters["settled"] = static_cast<double>(settled);
+  state.counters["cells"] = static_cast<double>(planner.inflated_grid().size());
+}
+BENCHMARK(BM_PlannerBoundedValueFunctionWillow)->Unit(benchmark::kMillisecond);
+
 // building the planner (inflation, move costs) for the willow map
 void BM_PlannerSetupWillow(benchmark::State& state) {
   if (willow() == nullptr) {

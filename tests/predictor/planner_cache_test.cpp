@@ -1,6 +1,7 @@
 // The planner's value-function cache: its budget counts every value function alive, cached or
 // only held by a caller, and one still held is handed out again instead of computed twice.
 #include <gtest/gtest.h>
+#include <malloc.h>
 
 #include <memory>
 #include <vector>
@@ -88,6 +89,26 @@ TEST_F(PlannerCacheTest, AValueFunctionStillHeldIsHandedOutAgain) {
   const auto misses = p->cache_stats().misses;
   p->value_function({1.0, 1.0});
   EXPECT_EQ(p->cache_stats().misses, misses + 1);
+}
+
+// the bytes the process's heap holds for its callers (glibc: allocated chunks and mappings)
+std::size_t heap_in_use() {
+  const struct mallinfo2 info = mallinfo2();
+  return info.uordblks + info.hblkhd;
+}
+
+TEST_F(PlannerCacheTest, AValueFunctionNobodyHoldsIsFreedAtOnce) {
+  // the cache remembers those it handed out (weakly) to hand them out again while held; that
+  // memory must not keep one alive once its last holder lets go
+  const auto p = planner(1.0);
+  p->value_function({0.5, 1.0});
+  const std::size_t before = heap_in_use();
+  for (int k = 1; k <= 40; ++k) p->value_function({0.5 + 0.1 * k, 1.0});  // each dropped at once
+  const std::size_t after = heap_in_use();
+  EXPECT_EQ(p->cache_stats().alive, 1u);  // the cached newest
+  // the newest replaced the first in the cache: what grows is the cache's bookkeeping (tens of
+  // bytes per goal), far from the 40 value functions' 40 * one_ bytes that kept ones would hold
+  EXPECT_LT(after, before + 4 * one_) << "one value function: " << one_ << " bytes";
 }
 
 }  // namespace

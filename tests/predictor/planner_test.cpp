@@ -307,6 +307,8 @@ TEST(PlannerTest, BoundedValueFunctionsAgreeWithTheFullOneWhereTheyReach) {
   // margin of 3 m: the bound is 6 m, up to one move's cost of rounding
   EXPECT_NEAR(bounded->bound(), full->value_at(from) + 3.0, 0.08);
   EXPECT_LT(bounded->reachable_count(), full->reachable_count() / 3);
+  // it keeps the values of the region it settled only (the hall is 10 times as long as that)
+  EXPECT_LT(bounded->bytes(), full->bytes() / 3);
   const OccupancyGrid& g = planner.inflated_grid();
   for (int y = 0; y < g.height(); ++y) {
     for (int x = 0; x < g.width(); ++x) {
@@ -321,6 +323,32 @@ TEST(PlannerTest, BoundedValueFunctionsAgreeWithTheFullOneWhereTheyReach) {
   // the same target and plan as with the full values
   EXPECT_EQ(planner.target(*bounded, from).value(), planner.target(*full, from).value());
   EXPECT_EQ(planner.plan(*bounded, from, goal).path, planner.plan(*full, from, goal).path);
+}
+
+TEST(PlannerTest, EachComputationGivesWhatAFreshPlannerGives) {
+  // the computations share scratch grids: those stopped at their bound (cells still queued
+  // beyond it) and complete ones, on either side of a wall's gap, leave nothing for the next
+  const auto world = room(12.0f, 6.0f, {{5.9f, 0.0f, 6.1f, 2.5f}, {5.9f, 3.5f, 6.1f, 6.0f}});
+  PlannerParams params;
+  params.bounded_margin = 1.0;
+  const ValueIterationPlanner shared(*world, params);
+  const Vector2d goals[] = {{2.0, 3.0}, {10.0, 1.0}, {3.0, 1.0}, {9.0, 4.0}};
+  const Vector2d starts[] = {{3.0, 3.0}, {1.0, 5.0}, {11.0, 5.0}, {8.0, 4.0}};
+  const OccupancyGrid& g = shared.inflated_grid();
+  for (int k = 0; k < 4; ++k) {
+    for (const bool bounded : {true, false}) {
+      const auto a = bounded ? shared.compute_value_function(goals[k], starts[k])
+                             : shared.compute_value_function(goals[k]);
+      const ValueIterationPlanner fresh(*world, params);
+      const auto b = bounded ? fresh.compute_value_function(goals[k], starts[k])
+                             : fresh.compute_value_function(goals[k]);
+      ASSERT_EQ(a->bound(), b->bound());
+      ASSERT_EQ(a->reachable_count(), b->reachable_count());
+      for (int y = -1; y <= g.height(); ++y)
+        for (int x = -1; x <= g.width(); ++x)
+          ASSERT_EQ(a->value({x, y}), b->value({x, y})) << k << " " << x << "," << y;
+    }
+  }
 }
 
 TEST(PlannerTest, CachedBoundedValueFunctionsGrowWhenAStartNeedsMore) {

@@ -10,7 +10,8 @@ pss_add_test(cli_tests
     import_cli_test.cpp
   LIBS pss_cli nlohmann_json::nlohmann_json
 )
-target_compile_definitions(cli_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
+target_compile_definitions(cli_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
+                           PSS_SCALE_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/scale_carmen_log.sh")
 add_dependencies(cli_tests pss)
 
 # the HTTP service on loopback, in-process (and `pss predict` as the reference for its states);

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -209,6 +210,36 @@ TEST_F(ImportedRoom, EvaluateScoresEveryRunAsPssPredictReplaysIt) {
     }
   }
   EXPECT_TRUE(fs::exists(dir / "results.md"));
+}
+
+TEST_F(ImportedRoom, AScaledLogIsTheSameRobotInALargerBuilding) {
+  // scripts/scale_carmen_log.sh (a large map to measure at scale): every distance 3 times as
+  // long, the times the same
+  const fs::path own = dir_.parent_path();
+  const std::string scaled = (own / "room3.log.gz").string();
+  const std::string script = PSS_SCALE_SCRIPT;
+  ASSERT_EQ(std::system((script + " 3 " + log_ + " " + scaled).c_str()), 0);
+  const fs::path out = own / "imported3";
+  const auto r = run_pss("import carmen " + scaled + " --out " + out.string() + " --runs 3");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream a(dir_ / "import.json"), b(out / "import.json");
+  const auto one = nlohmann::json::parse(a), three = nlohmann::json::parse(b);
+  EXPECT_EQ(three["scans"], one["scans"]);
+  EXPECT_EQ(three["duration_s"], one["duration_s"]);
+  // the same shaping of the truth, three times as long: the poses written with 6 decimals
+  EXPECT_NEAR(three["path_length_m"].get<double>(), 3.0 * one["path_length_m"].get<double>(),
+              1e-3 * one["path_length_m"].get<double>());
+  EXPECT_NEAR(three["speed"]["p50"].get<double>(), 3.0 * one["speed"]["p50"].get<double>(), 1e-2);
+  // and a map of the room three times as large: a path across it, none from its east wall
+  const auto plan =
+      run_pss("plan --world " + (out / "map.yaml").string() + " --from 6,9 --to 24,9");
+  ASSERT_EQ(plan.code, 0) << plan.err;
+  EXPECT_TRUE(nlohmann::json::parse(plan.out)["reachable"].get<bool>());
+  EXPECT_NE(run_pss("plan --world " + (out / "map.yaml").string() + " --from 30,9 --to 24,9").code,
+            0);
+  // bad arguments: one line, exit 2
+  EXPECT_EQ(WEXITSTATUS(std::system((script + " x " + log_ + " /dev/null 2>/dev/null").c_str())),
+            2);
 }
 
 TEST(ImportCli, BadLogsAreOneLineNamingTheFileAndLine) {

@@ -23,7 +23,13 @@
 // budget counts every value function it handed out that is still alive, in the cache or only
 // held by a predictor: the least recently used cached ones go while the total exceeds it (the
 // newest stays), and a value function still held elsewhere is handed out again rather than
-// computed twice. Starts: a
+// computed twice; one nobody holds is freed at once, whatever the cache still knows of it.
+//
+// Storage: a value function keeps the values of the smallest rectangle of cells holding every
+// cell it settled (outside it every cell is unreachable), so a bounded one costs memory and time
+// in proportion to the region it settles, not to the building: each computation runs in a
+// scratch grid of the whole map that the planner keeps (one per computation running at once,
+// 4 bytes a cell) and resets only where it wrote. Starts: a
 // start on a free cell descends from there; a start inside the inflation (but not in an obstacle
 // cell of the un-inflated grid) snaps to the nearest free cell within inflation + 2 cells and the
 // path first runs there; a start in an obstacle cell or outside the grid cannot reach anything.
@@ -81,18 +87,32 @@ class ValueFunction {
   double bound() const;  // metres; +infinity when complete
 
   // internal: built by ValueIterationPlanner
-  ValueFunction(std::shared_ptr<const detail::PlannerMap> map, Cell goal_cell,
+  // the rectangle of the padded grid whose values are kept (columns x0.., rows y0..)
+  struct Window {
+    std::size_t x0 = 0, y0 = 0, width = 0, height = 0;
+  };
+  ValueFunction(std::shared_ptr<const detail::PlannerMap> map, Cell goal_cell, Window window,
                 std::vector<std::uint32_t> cost, std::size_t reachable_count,
                 std::uint32_t bound = kUnbounded);
   static constexpr std::uint32_t kUnbounded = 0xFFFFFFFFu;
-  std::uint32_t raw(std::size_t padded_index) const { return cost_[padded_index]; }
+  static constexpr std::uint32_t kUnreached = 0xFFFFFFFFu;
+  // the integer cost of a cell of the padded grid, kUnreached outside the window
+  std::uint32_t raw(std::size_t padded_index) const {
+    // (unsigned: a column or row before the window wraps round to beyond it)
+    const std::size_t x = padded_index % padded_width_ - window_.x0;
+    const std::size_t y = padded_index / padded_width_ - window_.y0;
+    if (x >= window_.width || y >= window_.height) return kUnreached;
+    return cost_[y * window_.width + x];
+  }
+  const Window& window() const { return window_; }
 
  private:
   std::shared_ptr<const detail::PlannerMap> map_;
   Cell goal_cell_;
   Eigen::Vector2d goal_;
-  std::vector<std::uint32_t>
-      cost_;  // integer cost per cell of the padded grid, UINT32_MAX unreachable
+  std::size_t padded_width_ = 0;
+  Window window_;
+  std::vector<std::uint32_t> cost_;  // integer cost per cell of the window, row by row
   std::size_t reachable_count_ = 0;
   std::uint32_t bound_ = kUnbounded;  // in the integer cost units
 };
@@ -175,9 +195,14 @@ class ValueIterationPlanner {
   struct Cache;
   std::shared_ptr<const ValueFunction> cached(const Eigen::Vector2d& goal,
                                               const Eigen::Vector2d* from) const;
+  // a value function computed from the goal cell, stopping once `start` (a padded index) is
+  // settled with the margin to spare when there is one
+  std::unique_ptr<ValueFunction> compute(Cell goal_cell, std::optional<std::size_t> start) const;
   PlannerParams params_;
   std::shared_ptr<const detail::PlannerMap> map_;
   std::unique_ptr<Cache> cache_;
+  struct Scratch;
+  std::unique_ptr<Scratch> scratch_;
 };
 
 }  // namespace pss
