@@ -259,6 +259,7 @@ PssPredictor::PssPredictor(const World& world, const ValueIterationPlanner& plan
 PssPredictor::~PssPredictor() = default;
 
 void PssPredictor::sync(const SyncMessage& m) {
+  if (learns_lookahead()) cover_lookahead(m);
   // the calibration runs once the spread has been asked for (the members exist)
   if (!ensemble_.empty() && !replaying_) calibrate(m);
   RolloutPredictor::sync(m);  // learns m, the members too
@@ -269,8 +270,8 @@ void PssPredictor::sync(const SyncMessage& m) {
 void PssPredictor::learn(const SyncMessage& m) {
   profile_.add(m);
   for (auto& member : ensemble_) member->learn(m);
-  rolled_from_newest_ = false;  // sync() says otherwise
-  if (member_ != 0) return;     // the members are not calibrated
+  rolled_from_newest_ = false;          // sync() says otherwise
+  if (member_ != 0 || shadow_) return;  // the members and shadows are not calibrated
   window_syncs_.push_back(m);
   if (window_syncs_.size() > learning_window()) window_syncs_.pop_front();
 }
@@ -340,6 +341,7 @@ void PssPredictor::calibrate(const SyncMessage& m) {
       --first;
     PssPredictor replay(world_, planner_, params_);
     replay.replaying_ = true;
+    replay.lookahead_source_ = &lookahead_pairs_;  // the look-ahead each sync had
     replay.build_ensemble();
     for (std::size_t i = 0; i + 1 < syncs.size(); ++i) {
       if (i < first) {
@@ -360,6 +362,84 @@ void PssPredictor::restore_calibration(CalibrationState state) {
   while (calibration_.size() > params_.calibration_pairs) calibration_.pop_front();
   calibrated_to_ = state.to;
   update_pooled_scale();
+  lookahead_pairs_ = std::move(state.lookahead);
+  while (lookahead_pairs_.size() > params_.lookahead_pairs + params_.calibration_pairs + 1)
+    lookahead_pairs_.pop_front();
+  lookahead_to_ = state.lookahead_to;
+  shadows_.clear();
+}
+
+bool PssPredictor::learns_lookahead() const {
+  return member_ == 0 && !replaying_ && !shadow_ && params_.follow &&
+         !params_.lookahead_candidates.empty();
+}
+
+void PssPredictor::cover_lookahead(const SyncMessage& m) {
+  if (!(m.stamp > lookahead_to_)) return;
+  // the pairs kept: those of the most recent syncs that the look-ahead of the calibration's
+  // replayed syncs needs (so that a predictor rebuilt from the learning window keeps the same)
+  const std::size_t most = params_.lookahead_pairs + params_.calibration_pairs + 1;
+  // the learning window's syncs and m; the pairs to roll out: those ending after the newest
+  // covered, at most `most` of them, from syncs[first] on
+  std::vector<const SyncMessage*> syncs;
+  for (const SyncMessage& w : window_syncs_) syncs.push_back(&w);
+  syncs.push_back(&m);
+  std::size_t first = syncs.size() - 1;
+  while (first > 0 && syncs[first]->stamp > lookahead_to_ && syncs.size() - first <= most) --first;
+  if (shadows_.empty() || shadows_at_ != syncs[first]->stamp) {
+    // shadows synced at syncs[first], having learned the syncs before it
+    shadows_.clear();
+    for (const double lookahead : params_.lookahead_candidates) {
+      PssParams p = params_;
+      p.ensemble = 0;
+      p.lookahead_candidates.clear();
+      p.follow_lookahead = lookahead;
+      auto shadow = std::make_unique<PssPredictor>(world_, planner_, p);
+      shadow->shadow_ = true;
+      for (std::size_t i = 0; i < first; ++i) shadow->learn(*syncs[i]);
+      shadow->sync(*syncs[first]);
+      shadows_.push_back(std::move(shadow));
+    }
+  }
+  // each pair: how far each shadow's rollout from its first sync missed the second
+  for (std::size_t i = first; i + 1 < syncs.size(); ++i) {
+    const SyncMessage& b = *syncs[i + 1];
+    const double gap = b.stamp - syncs[i]->stamp;
+    if (gap > 0.0 && gap <= kPersistenceGap) {
+      LookaheadPair pair{b.stamp, gap, {}};
+      for (auto& shadow : shadows_) {
+        const PredictedState q = shadow->predict(b.stamp);
+        pair.misses.push_back(std::hypot(q.pose.x - b.pose.x, q.pose.y - b.pose.y));
+      }
+      lookahead_pairs_.push_back(std::move(pair));
+    }
+    for (auto& shadow : shadows_) shadow->sync(b);
+  }
+  // only the pairs ending with one of the `most` most recent syncs
+  const double oldest = syncs[syncs.size() - 1 - std::min(most, syncs.size() - 1)]->stamp;
+  while (!lookahead_pairs_.empty() &&
+         (lookahead_pairs_.front().stamp <= oldest || lookahead_pairs_.size() > most))
+    lookahead_pairs_.pop_front();
+  lookahead_to_ = shadows_at_ = m.stamp;
+}
+
+double PssPredictor::choose_lookahead(double stamp) const {
+  const std::vector<double>& candidates = params_.lookahead_candidates;
+  if (shadow_ || candidates.empty()) return params_.follow_lookahead;
+  // the candidate that missed least over the most recent pairs up to `stamp`, each weighted by
+  // its time apart (errors grow with it, and the longest gaps are where it counts)
+  const std::deque<LookaheadPair>& pairs =
+      lookahead_source_ != nullptr ? *lookahead_source_ : lookahead_pairs_;
+  std::vector<double> missed(candidates.size(), 0.0);
+  std::size_t n = 0;
+  for (auto it = pairs.rbegin(); it != pairs.rend() && n < params_.lookahead_pairs; ++it) {
+    if (it->stamp > stamp || it->misses.size() != candidates.size()) continue;
+    for (std::size_t k = 0; k < candidates.size(); ++k) missed[k] += it->gap * it->misses[k];
+    ++n;
+  }
+  if (n < params_.min_samples) return params_.follow_lookahead;
+  return candidates[static_cast<std::size_t>(std::min_element(missed.begin(), missed.end()) -
+                                             missed.begin())];
 }
 
 void PssPredictor::update_pooled_scale() {
@@ -425,12 +505,15 @@ void PssPredictor::build_ensemble() {
     p.sensor_noise = true;
     p.steer_time *= std::exp(params_.parameter_sigma * rng.normal());
     p.follow_lookahead *= std::exp(params_.parameter_sigma * rng.normal());
+    const double lookahead_factor = p.follow_lookahead / params_.follow_lookahead;
     p.speed_percentile =
         std::clamp(p.speed_percentile + 0.5 * params_.parameter_sigma * rng.normal(), 0.1, 0.9);
     p.dwa.heading_weight *= std::exp(params_.parameter_sigma * rng.normal());
     p.dwa.clearance_weight *= std::exp(params_.parameter_sigma * rng.normal());
     auto member = std::make_unique<PssPredictor>(world_, planner_, p);
     member->member_ = static_cast<std::uint64_t>(k);
+    member->leader_ = this;  // its look-ahead: this one's, scaled
+    member->lookahead_factor_ = lookahead_factor;
     member->profile_ = profile_;
     if (synced()) member->resynchronise(*sync_);
     ensemble_.push_back(std::move(member));
@@ -452,6 +535,8 @@ void PssPredictor::begin(const SyncMessage& m) {
   const DriveLimits& sheet = world_.robot().limits;
   rng_ = Rng(seed_of(m, member_));
   at_goal_ = false;
+  lookahead_ =
+      leader_ != nullptr ? leader_->lookahead_ * lookahead_factor_ : choose_lookahead(m.stamp);
   value_function_.reset();
   goal_.reset();
   heading_.reset();
@@ -507,15 +592,14 @@ void PssPredictor::begin(const SyncMessage& m) {
 
 std::optional<Eigen::Vector2d> PssPredictor::next_target(const Eigen::Vector2d& p) const {
   if (value_function_) {
-    const auto lookahead =
-        params_.follow ? std::optional<double>(params_.follow_lookahead) : std::nullopt;
+    const auto lookahead = params_.follow ? std::optional<double>(lookahead_) : std::nullopt;
     if (auto t = planner_.target(*value_function_, p, lookahead)) return t;
     return goal_;  // no path from here: head for the goal, the window keeps it clear
   }
   if (heading_ && departure_from_) {
     // leaving a stop: the ray from it along the heading it leaves in, pursued
     const double along = std::max(0.0, (p - *departure_from_).dot(*heading_));
-    return *departure_from_ + (along + params_.follow_lookahead) * *heading_;
+    return *departure_from_ + (along + lookahead_) * *heading_;
   }
   if (heading_) return p + kFarAway * *heading_;
   return std::nullopt;

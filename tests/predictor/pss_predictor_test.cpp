@@ -1,7 +1,7 @@
 // PSS (paper section 3): around a corner where extrapolation drives into the wall, resyncing
 // mid-rollout, determinism of forward and restarted rollouts, dwelling at the goal, driving on
-// without a goal, learning the cruise speed from the sync stream, and leaving a stop as the
-// stream shows the robot leaving them.
+// without a goal, learning the cruise speed and the look-ahead from the sync stream, and leaving
+// a stop as the stream shows the robot leaving them.
 #include "pss/predictor/pss_predictor.hpp"
 
 #include <gtest/gtest.h>
@@ -136,6 +136,44 @@ TEST_F(LCorridor, ResyncMidRolloutJumpsToTheNewSync) {
   EXPECT_EQ(q.predict(20.0).pose.y, later.pose.y);
 }
 
+TEST_F(LCorridor, LearnsTheLookAheadThatPredictsTheStream) {
+  // the stream of a robot that is itself a PSS rollout steered with a fixed look-ahead, shuttling
+  // round the corner: the learner's shadow with that look-ahead repeats it exactly, the others
+  // cut the corner otherwise
+  const PssParams defaults;
+  for (const std::size_t truth : {std::size_t{0}, defaults.lookahead_candidates.size() - 1}) {
+    const double lookahead = defaults.lookahead_candidates[truth];
+    PssParams fixed;
+    fixed.lookahead_candidates.clear();
+    fixed.follow_lookahead = lookahead;
+    fixed.ensemble = 0;
+    PssPredictor robot(*world_, *planner_, fixed), learner(*world_, *planner_);
+    const Eigen::Vector2d ends[] = {{9.0, 9.0}, {1.0, 0.0}};
+    SyncMessage m = sync_at(0.0, {1.0, 0.0, 0.0}, 0.3, 0.0, ends[0]);
+    int leg = 0;
+    for (std::uint64_t i = 0; i < 60; ++i) {
+      m.seq = i;
+      robot.sync(m);
+      learner.sync(m);
+      EXPECT_EQ(robot.lookahead(), lookahead);
+      // two seconds on, where the robot is, heading for the other end once at this one
+      const PredictedState q = robot.predict(m.stamp + 2.0);
+      if ((Eigen::Vector2d(q.pose.x, q.pose.y) - ends[leg]).norm() < 0.3) leg = 1 - leg;
+      m = sync_at(q.t, q.pose, q.v, q.omega, ends[leg]);
+    }
+    ASSERT_GE(learner.lookahead_pairs().size(), 50u);
+    EXPECT_EQ(learner.lookahead(), lookahead);
+    double others = 0.0;
+    for (const auto& pair : learner.lookahead_pairs()) {
+      ASSERT_EQ(pair.misses.size(), defaults.lookahead_candidates.size());
+      EXPECT_EQ(pair.misses[truth], 0.0);  // the same computation as the robot's
+      for (std::size_t k = 0; k < pair.misses.size(); ++k)
+        if (k != truth) others += pair.misses[k];
+    }
+    EXPECT_GT(others, 0.1);  // metres: the corner told them apart
+  }
+}
+
 TEST(PssPredictor, StopsAndDwellsAtTheGoal) {
   const auto world = test::box_room(8.0f, 4.0f);
   const ValueIterationPlanner planner(*world);
@@ -245,6 +283,9 @@ TEST(PssPredictor, ARebuiltPredictorPredictsExactlyWhatTheOriginalDid) {
     rebuilt.sync(stream.back());
     EXPECT_EQ(rebuilt.cruise_speed(), original.cruise_speed());
     EXPECT_EQ(rebuilt.speed_persistence(), original.speed_persistence());
+    EXPECT_EQ(rebuilt.lookahead(), original.lookahead());
+    ASSERT_EQ(rebuilt.lookahead_pairs().size(), original.lookahead_pairs().size());
+    EXPECT_EQ(rebuilt.lookahead_pairs().back().misses, original.lookahead_pairs().back().misses);
     for (double dt : {0.0, 0.7, 3.0, 9.5, 20.0}) {
       const double t = stream.back().stamp + dt;
       const PredictedState a = original.predict(t), b = rebuilt.predict(t);

@@ -331,7 +331,7 @@ TEST_F(ServerTest, EvictedPredictorsKeepTheSpreadsCalibration) {
 
 // A robot whose viewers fell behind by more syncs than the window is rebuilt from the window,
 // and answers as a fresh rebuild does.
-TEST_F(ServerTest, CatchingUpLearnsTheSyncsAndPlansOnce) {
+TEST_F(ServerTest, CatchingUpPlansTheRolloutOnceAndTheLookAheadsShadowsPerSync) {
   start();
   const auto a = long_stream(10.0, 3.0, 60);
   ASSERT_EQ(post_sync("a", a[0])->status, 200);
@@ -340,7 +340,10 @@ TEST_F(ServerTest, CatchingUpLearnsTheSyncsAndPlansOnce) {
   const auto before = planner_->cache_stats();
   get_json("/api/v1/robots/a/state?t=45");
   const auto after = planner_->cache_stats();
-  EXPECT_EQ(after.hits + after.misses, before.hits + before.misses + 1);  // 59 syncs, one plan
+  // 59 syncs caught up: the rollout plans once, from the newest; the look-ahead's shadow
+  // rollouts (one per candidate) start from each of the 59, as they must to learn from them
+  const std::size_t shadows = PssParams{}.lookahead_candidates.size();
+  EXPECT_EQ(after.hits + after.misses, before.hits + before.misses + 1 + 59 * shadows);
 }
 
 struct BadRequest {

@@ -13,11 +13,11 @@
 // The decisions: the robot's own motion, bent towards the plan. Right after a sync the robot
 // keeps what it was doing — its speed and turn rate — and hands over to following the plan
 // as the real robot does: its turn rate fades (steer_time) into the arc through the path's point
-// `follow_lookahead` metres on, and its speed relaxes to its cruise speed at the rate the stream
-// has shown (speed persistence, below), slower into turns and no faster than stopping at the
-// goal allows. That command is taken when the dynamic window admits it (the robot cannot reach
-// an obstacle of its simulated sensor readings within a period and can stop before one);
-// otherwise the dynamic window's objective G = sigma(alpha heading + beta dist + gamma vel)
+// a look-ahead distance on (learned, below), and its speed relaxes to its cruise speed at the
+// rate the stream has shown (speed persistence, below), slower into turns and no faster than
+// stopping at the goal allows. That command is taken when the dynamic window admits it (the robot
+// cannot reach an obstacle of its simulated sensor readings within a period and can stop before
+// one); otherwise the dynamic window's objective G = sigma(alpha heading + beta dist + gamma vel)
 // chooses among the admissible velocities, as in the paper. Without a goal it keeps the sync's
 // heading and speed, the window slowing it before walls and steering round them.
 //
@@ -28,7 +28,12 @@
 // relaxes to the cruise speed with the time constant that best predicts, over the pairs of
 // consecutive syncs that drive, their mean speed between them; a robot faster than its data
 // sheet (a sync shows it) is simulated at its own speed. Until the stream has shown the robot
-// driving, half the data sheet's speed is assumed.
+// driving, half the data sheet's speed is assumed. How tightly the robot holds to the plan — a
+// robot that cuts across open halls, or one that keeps to the shortest path — is the look-ahead
+// it is steered with: each of `lookahead_candidates` is rolled out (a shadow rollout) from every
+// sync to the next, and the one whose rollouts came nearest the next syncs over the last
+// `lookahead_pairs` pairs (each weighted by its time apart) steers the rollout from a sync;
+// `follow_lookahead` until `min_samples` pairs have been seen.
 //
 // Uncertainty (enable_spread): an ensemble of rollouts with the paper's sensor noise and
 // specular reflections (seeded from the sync and the member: deterministic) and perturbed
@@ -80,14 +85,18 @@ struct PssParams {
   // the robot's own motion, continued from the sync and bent towards the plan
   bool follow = true;             // false: the dynamic window's objective alone (the paper's)
   double steer_time = 1.0;        // s: the sync's turn rate gives way to the path's this fast
-  double follow_lookahead = 1.5;  // m: the path point steered for
-  double speed_time = 0.0;        // s: the sync's speed relaxes to the cruise speed; 0: learned
+  double follow_lookahead = 1.5;  // m: the path point steered for, until the stream tells
+  // the look-ahead distances tried against the stream (m; empty: follow_lookahead throughout),
+  // and the most recent pairs of consecutive syncs that choose among them
+  std::vector<double> lookahead_candidates = {0.75, 1.5, 2.5, 4.0};
+  std::size_t lookahead_pairs = 128;
+  double speed_time = 0.0;  // s: the sync's speed relaxes to the cruise speed; 0: learned
   // learning from the sync stream
   double speed_percentile = 0.5;        // of |v| over the syncs that drive: the cruise speed
   double turn_percentile = 0.9;         // of |omega| over the syncs that move: the turn rate
   double driving_speed = 0.05;          // m/s: slower syncs do not tell the cruise speed
   std::size_t min_samples = 3;          // syncs (or pairs) needed before a statistic is used
-  std::size_t history = 256;            // the most recent syncs learned from
+  std::size_t history = 128;            // the most recent syncs learned from
   double default_speed_fraction = 0.5;  // of v_max, until the stream has shown driving
   double min_speed_fraction = 0.1;      // learned limits stay above these fractions of the
   double min_turn_fraction = 0.25;      // data sheet's v_max and omega_max
@@ -108,7 +117,7 @@ struct PssParams {
 // What the sync stream tells about how the robot really drives.
 class SpeedProfile {
  public:
-  explicit SpeedProfile(std::size_t history = 256) : history_(history) {}
+  explicit SpeedProfile(std::size_t history = 128) : history_(history) {}
   void add(const SyncMessage& m);
   std::size_t size() const { return syncs_.size(); }
 
@@ -171,9 +180,10 @@ class PssPredictor : public RolloutPredictor {
   std::string_view name() const override { return "pss"; }
   void sync(const SyncMessage& m) override;
   void learn(const SyncMessage& m) override;
-  // the profile's history, and before it the syncs of the calibration's pairs
+  // the profile's history, and before it the syncs of the look-ahead's pairs and of the
+  // calibration's pairs
   std::size_t learning_window() const override {
-    return params_.history + params_.calibration_pairs + 1;
+    return params_.history + params_.lookahead_pairs + params_.calibration_pairs + 1;
   }
   void enable_spread(bool on) override;
   PredictedState predict(double t) override;
@@ -190,15 +200,29 @@ class PssPredictor : public RolloutPredictor {
   struct CalibrationPair {
     double gap, error;
   };
+  // what the look-ahead has learned: per pair of consecutive syncs (oldest first), the second's
+  // stamp, their time apart and the distance by which the rollout with each candidate missed it
+  struct LookaheadPair {
+    double stamp, gap;
+    std::vector<double> misses;
+  };
+  const std::deque<LookaheadPair>& lookahead_pairs() const { return lookahead_pairs_; }
+  // the look-ahead (m) the rollout from the newest sync steers with
+  double lookahead() const { return lookahead_; }
   const std::deque<CalibrationPair>& calibration() const { return calibration_; }
   double spread_scale(double h) const;
-  // The calibration, to hand to a predictor rebuilt from the same stream (an evicted robot's):
-  // it then replays only the pairs after `to`, which it would otherwise replay all of.
+  // The calibration and the look-ahead's pairs, to hand to a predictor rebuilt from the same
+  // stream (an evicted robot's): it then rolls out only the pairs after `to` and
+  // `lookahead_to`, which it would otherwise roll out all of again.
   struct CalibrationState {
     std::deque<CalibrationPair> pairs;
     double to = -std::numeric_limits<double>::infinity();  // the newest stamp the pairs cover
+    std::deque<LookaheadPair> lookahead;
+    double lookahead_to = -std::numeric_limits<double>::infinity();
   };
-  CalibrationState calibration_state() const { return {calibration_, calibrated_to_}; }
+  CalibrationState calibration_state() const {
+    return {calibration_, calibrated_to_, lookahead_pairs_, lookahead_to_};
+  }
   void restore_calibration(CalibrationState state);
   // the planner's latest intermediate target (world frame), the last decision, and whether
   // the simulated robot has reached its goal
@@ -229,6 +253,13 @@ class PssPredictor : public RolloutPredictor {
   // brings the calibration up to the pair ending with `m`, before `m` is synced
   void calibrate(const SyncMessage& m);
   void update_pooled_scale();
+  // whether this predictor learns the look-ahead itself (the main rollout of a live predictor,
+  // not a member, a shadow or a calibration's replay)
+  bool learns_lookahead() const;
+  // brings the look-ahead's pairs up to the pair ending with `m`, before `m` is synced
+  void cover_lookahead(const SyncMessage& m);
+  // the look-ahead for a rollout from a sync stamped `stamp`
+  double choose_lookahead(double stamp) const;
 
   const World& world_;
   const ValueIterationPlanner& planner_;
@@ -249,6 +280,18 @@ class PssPredictor : public RolloutPredictor {
   bool rolled_from_newest_ = false;
   bool replaying_ = false;     // a replay of the calibration's pairs, not calibrated itself
   double pooled_scale_ = 1.0;  // all pairs alike, shrunk towards 1
+  // the look-ahead: the shadow rollouts (one per candidate, synced at `shadows_at_`), the pairs
+  // they gave, the newest stamp those cover; a shadow, a member's leader (whose look-ahead it
+  // scales by `lookahead_factor_`), the pairs a calibration's replay takes its look-ahead from
+  std::vector<std::unique_ptr<PssPredictor>> shadows_;
+  double shadows_at_ = -std::numeric_limits<double>::infinity();
+  std::deque<LookaheadPair> lookahead_pairs_;
+  double lookahead_to_ = -std::numeric_limits<double>::infinity();
+  bool shadow_ = false;
+  const PssPredictor* leader_ = nullptr;
+  double lookahead_factor_ = 1.0;
+  const std::deque<LookaheadPair>* lookahead_source_ = nullptr;
+  double lookahead_ = 0.0;  // this rollout's
   // the rollout's state besides the robot's
   Rng rng_{0};
   std::shared_ptr<const ValueFunction> value_function_;
