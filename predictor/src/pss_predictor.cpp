@@ -47,6 +47,9 @@ constexpr double kLeastScale = 1e-2, kMostScale = 1e3;
 constexpr double kLeastLnHazard = -9.0, kMostLnHazard = 2.0, kLnHazardStep = 0.05;
 constexpr double kMostDepartureTurn = 4.0, kDepartureTurnStep = 0.25;
 constexpr double kMostDepartureShare = 1.5, kDepartureShareStep = 0.05;
+// beyond what the window looks at, the sensors look this much farther (25 laser and 12 sonar
+// range-noise sigmas of the B21)
+constexpr double kSensorMargin = 0.25;  // m
 // the goal counts as in sight when the planner's target is this close to it
 constexpr double kGoalInSight = 0.1;  // m
 
@@ -254,6 +257,15 @@ PssPredictor::PssPredictor(const World& world, const ValueIterationPlanner& plan
       profile_(params.history) {
   assert(std::abs(steps_per_decision_ * params.step - params.dwa.period) < 1e-9 &&
          "the odometry step must divide the decision period");
+  // the sensors see as far as the window looks: a point it uses is at most its range from the
+  // robot's origin, so at most that and a mount's distance from the origin from the sensor
+  // (the margin: range noise, which only the ensemble's members have)
+  double reach = 0.0;
+  for (const auto& l : world.robot().lasers)
+    reach = std::max(reach, std::hypot(l.mount.x, l.mount.y));
+  for (const auto& s : world.robot().sonars)
+    reach = std::max(reach, std::hypot(s.mount.x, s.mount.y));
+  sensors_.set_range_limit(window_.point_range() + reach + kSensorMargin);
 }
 
 PssPredictor::~PssPredictor() = default;
@@ -437,7 +449,8 @@ double PssPredictor::choose_lookahead(double stamp) const {
     for (std::size_t k = 0; k < candidates.size(); ++k) missed[k] += it->gap * it->misses[k];
     ++n;
   }
-  if (n < params_.min_samples) return params_.follow_lookahead;
+  if (n < std::max(params_.min_samples, params_.lookahead_min_pairs))
+    return params_.follow_lookahead;
   return candidates[static_cast<std::size_t>(std::min_element(missed.begin(), missed.end()) -
                                              missed.begin())];
 }

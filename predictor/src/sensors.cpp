@@ -89,7 +89,7 @@ void SensorSimulator::scan(const Pose2& pose, Rng* rng, SensorReadings& out,
       rays_[k].origin = origin;
       rays_[k].direction = {c * fan.cos_a[i] - s * fan.sin_a[i],
                             s * fan.cos_a[i] + c * fan.sin_a[i], 0.0f};
-      rays_[k].max_range = static_cast<float>(max_range);
+      rays_[k].max_range = static_cast<float>(std::min(max_range, range_limit_));
     }
   };
   for (std::size_t l = 0; l < robot.lasers.size(); ++l)

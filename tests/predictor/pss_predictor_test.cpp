@@ -156,6 +156,10 @@ TEST_F(LCorridor, LearnsTheLookAheadThatPredictsTheStream) {
       robot.sync(m);
       learner.sync(m);
       EXPECT_EQ(robot.lookahead(), lookahead);
+      // i pairs so far: too few to choose by, the default steers
+      if (i < defaults.lookahead_min_pairs) {
+        EXPECT_EQ(learner.lookahead(), defaults.follow_lookahead);
+      }
       // two seconds on, where the robot is, heading for the other end once at this one
       const PredictedState q = robot.predict(m.stamp + 2.0);
       if ((Eigen::Vector2d(q.pose.x, q.pose.y) - ends[leg]).norm() < 0.3) leg = 1 - leg;

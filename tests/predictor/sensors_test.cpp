@@ -80,6 +80,37 @@ TEST(SensorSimulator, NothingInRangeIsNoEcho) {
   EXPECT_NEAR(r.lasers[0].ranges[0], 2.0f, 1e-4f);   // the side wall; float ray casting
 }
 
+TEST(SensorSimulator, ARangeLimitDropsTheEchoesBeyondItAndNoOther) {
+  // a room 12 m long: echoes from 0.1 m to over 9 m
+  const auto world = test::box_room(12.0f, 4.0f);
+  SensorSimulator full(*world), limited(*world);
+  limited.set_range_limit(3.0);
+  const Pose2 pose{2.3, 1.6, 0.4};
+  const SensorReadings a = full.scan(pose, nullptr), b = limited.scan(pose, nullptr);
+  std::size_t near = 0, far = 0;
+  for (std::size_t l = 0; l < a.lasers.size(); ++l) {
+    for (std::size_t i = 0; i < a.lasers[l].ranges.size(); ++i) {
+      const float r = a.lasers[l].ranges[i];
+      if (r <= 3.0f) {
+        EXPECT_EQ(b.lasers[l].ranges[i], r);  // the same ray, the same hit
+        ++near;
+      } else {
+        EXPECT_TRUE(std::isinf(b.lasers[l].ranges[i])) << r;
+        ++far;
+      }
+    }
+  }
+  EXPECT_GT(near, 100u);
+  EXPECT_GT(far, 100u);
+  for (std::size_t i = 0; i < a.sonars.size(); ++i) {
+    if (a.sonars[i].range <= 3.0f) {
+      EXPECT_EQ(b.sonars[i].range, a.sonars[i].range);
+    } else {
+      EXPECT_TRUE(std::isinf(b.sonars[i].range));
+    }
+  }
+}
+
 TEST(SensorSimulator, LaserNoiseIsGaussianWithTheConfiguredSigma) {
   const auto world = test::box_room(6.0f, 4.0f);
   SensorSimulator sim(*world);

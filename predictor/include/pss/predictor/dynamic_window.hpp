@@ -105,6 +105,8 @@ class DynamicWindow {
 
   const DwaParams& params() const { return params_; }
   double footprint() const { return footprint_; }  // radius + margin
+  // metres from the robot's origin: obstacle points farther than this are not looked at
+  double point_range() const { return max_point_range_; }
   // the footprint of this decision: smaller when an obstacle is already closer than it
   double current_footprint() const { return footprint_now_; }
 

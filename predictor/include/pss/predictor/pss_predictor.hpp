@@ -33,7 +33,7 @@
 // it is steered with: each of `lookahead_candidates` is rolled out (a shadow rollout) from every
 // sync to the next, and the one whose rollouts came nearest the next syncs over the last
 // `lookahead_pairs` pairs (each weighted by its time apart) steers the rollout from a sync;
-// `follow_lookahead` until `min_samples` pairs have been seen.
+// `follow_lookahead` until `lookahead_min_pairs` pairs have been seen.
 //
 // Uncertainty (enable_spread): an ensemble of rollouts with the paper's sensor noise and
 // specular reflections (seeded from the sync and the member: deterministic) and perturbed
@@ -90,6 +90,8 @@ struct PssParams {
   // and the most recent pairs of consecutive syncs that choose among them
   std::vector<double> lookahead_candidates = {0.75, 1.5, 2.5, 4.0};
   std::size_t lookahead_pairs = 128;
+  std::size_t lookahead_min_pairs = 32;  // before these, follow_lookahead (a short run's few
+                                         // pairs choose by chance)
   double speed_time = 0.0;  // s: the sync's speed relaxes to the cruise speed; 0: learned
   // learning from the sync stream
   double speed_percentile = 0.5;        // of |v| over the syncs that drive: the cruise speed

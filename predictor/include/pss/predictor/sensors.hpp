@@ -3,6 +3,7 @@
 // same 3D model that is drawn.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <span>
 #include <vector>
@@ -53,6 +54,10 @@ class SensorSimulator {
   SensorReadings scan(const Pose2& pose, Rng* rng);
 
   const World& world() const { return world_; }
+  // Sensors that see no farther than `metres` from their mounts: echoes beyond are none (a
+  // rollout whose collision avoidance looks only so far needs no more, and long rays through
+  // open halls are most of a scan's cost). +infinity (the default): each sensor's own range.
+  void set_range_limit(double metres) { range_limit_ = metres; }
 
  private:
   struct Fan {
@@ -61,6 +66,7 @@ class SensorSimulator {
   const World& world_;
   std::vector<Fan> laser_fans_;
   std::vector<Fan> sonar_fans_;
+  double range_limit_ = std::numeric_limits<double>::infinity();
   std::vector<Ray> rays_;     // scratch
   std::vector<RayHit> hits_;  // scratch
 };
