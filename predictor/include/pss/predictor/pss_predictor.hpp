@@ -55,7 +55,8 @@
 //
 // The rollout is on a fixed grid of steps from the sync (RolloutPredictor): forward queries
 // continue it, an earlier query restarts it, and the same syncs and time give the same state.
-// Sensors are ideal in the main rollout (noise only adds variance to a prediction).
+// Sensors are ideal in the main rollout (noise only adds variance to a prediction), and see as
+// far as the dynamic window looks (it uses no farther point, and long rays are costly).
 #pragma once
 
 #include <Eigen/Core>
