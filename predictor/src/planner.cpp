@@ -103,6 +103,11 @@ struct PlannerMap {
     if (raw.blocked(c)) return std::nullopt;
     return nearest_free(p, inflation + 2.0 * raw.cell_size());
   }
+  // the same as an index of the padded grid
+  std::optional<std::size_t> padded_start(const Eigen::Vector2d& p) const {
+    const auto c = start_cell(p);
+    return c ? std::optional<std::size_t>(padded(*c)) : std::nullopt;
+  }
 
   std::uint32_t move_cost(std::size_t from, int move) const {
     const std::size_t to = from + offset[move];
@@ -490,10 +495,7 @@ std::shared_ptr<const ValueFunction> ValueIterationPlanner::compute_value_functi
 
 std::shared_ptr<const ValueFunction> ValueIterationPlanner::compute_value_function(
     const Eigen::Vector2d& goal, const Eigen::Vector2d& from) const {
-  const Cell goal_cell = snap_goal(*map_, goal);
-  const auto start = map_->start_cell(from);
-  return compute(goal_cell,
-                 start ? std::optional<std::size_t>(map_->padded(*start)) : std::nullopt);
+  return compute(snap_goal(*map_, goal), map_->padded_start(from));
 }
 
 std::shared_ptr<const ValueFunction> ValueIterationPlanner::value_function(
@@ -546,11 +548,8 @@ std::shared_ptr<const ValueFunction> ValueIterationPlanner::cached(
   // compute outside the lock, so that other goals are served meanwhile; counted while alive
   // (the deleter frees it when the last holder lets go: the weak pointers of handed_out keep
   // the deleter itself, so it must not own the value function)
-  std::optional<std::size_t> start;
-  if (from != nullptr) {
-    if (const auto c = map_->start_cell(*from)) start = map_->padded(*c);
-  }
-  std::unique_ptr<ValueFunction> computed = compute(goal_cell, start);
+  std::unique_ptr<ValueFunction> computed =
+      compute(goal_cell, from != nullptr ? map_->padded_start(*from) : std::nullopt);
   const std::size_t bytes = computed->bytes();
   std::shared_ptr<Cache::Alive> alive = cache.alive;
   alive->count += 1;

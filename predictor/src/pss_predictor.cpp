@@ -50,6 +50,11 @@ constexpr double kMostDepartureShare = 1.5, kDepartureShareStep = 0.05;
 // beyond what the window looks at, the sensors look this much farther (25 laser and 12 sonar
 // range-noise sigmas of the B21)
 constexpr double kSensorMargin = 0.25;  // m
+// the look-ahead's pairs kept: those the choice at the newest sync and at each sync the
+// calibration replays needs
+std::size_t lookahead_pairs_kept(const PssParams& p) {
+  return p.lookahead_pairs + p.calibration_pairs + 1;
+}
 // the goal counts as in sight when the planner's target is this close to it
 constexpr double kGoalInSight = 0.1;  // m
 
@@ -375,8 +380,7 @@ void PssPredictor::restore_calibration(CalibrationState state) {
   calibrated_to_ = state.to;
   update_pooled_scale();
   lookahead_pairs_ = std::move(state.lookahead);
-  while (lookahead_pairs_.size() > params_.lookahead_pairs + params_.calibration_pairs + 1)
-    lookahead_pairs_.pop_front();
+  while (lookahead_pairs_.size() > lookahead_pairs_kept(params_)) lookahead_pairs_.pop_front();
   lookahead_to_ = state.lookahead_to;
   shadows_.clear();
 }
@@ -388,9 +392,9 @@ bool PssPredictor::learns_lookahead() const {
 
 void PssPredictor::cover_lookahead(const SyncMessage& m) {
   if (!(m.stamp > lookahead_to_)) return;
-  // the pairs kept: those of the most recent syncs that the look-ahead of the calibration's
-  // replayed syncs needs (so that a predictor rebuilt from the learning window keeps the same)
-  const std::size_t most = params_.lookahead_pairs + params_.calibration_pairs + 1;
+  // the pairs of the most recent syncs only (so that a predictor rebuilt from the learning
+  // window keeps the same)
+  const std::size_t most = lookahead_pairs_kept(params_);
   // the learning window's syncs and m; the pairs to roll out: those ending after the newest
   // covered, at most `most` of them, from syncs[first] on
   std::vector<const SyncMessage*> syncs;
@@ -437,7 +441,7 @@ void PssPredictor::cover_lookahead(const SyncMessage& m) {
 
 double PssPredictor::choose_lookahead(double stamp) const {
   const std::vector<double>& candidates = params_.lookahead_candidates;
-  if (shadow_ || candidates.empty()) return params_.follow_lookahead;
+  if (candidates.empty()) return params_.follow_lookahead;  // a shadow's are cleared
   // the candidate that missed least over the most recent pairs up to `stamp`, each weighted by
   // its time apart (errors grow with it, and the longest gaps are where it counts)
   const std::deque<LookaheadPair>& pairs =
