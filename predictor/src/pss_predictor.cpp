@@ -37,6 +37,9 @@ constexpr double kPersistenceGap = 30.0;
 constexpr double kPersistenceCandidates[] = {0.5, 1.0,  1.5,  2.0,  3.0,  4.0,  6.0,
                                              8.0, 12.0, 16.0, 24.0, 32.0, 64.0, 1e9};
 constexpr double kDefaultPersistence = 4.0;
+// the doubt about where a robot that reached its goal has gone since, per metre the speed model
+// would have taken it on, until the stream has shown it (as the travel residual's: half)
+constexpr double kDefaultBeyondGoal = 0.5;
 // two positions of a standing robot further apart than this are a move, not jitter
 constexpr double kJitterMost = 0.3;  // m
 // the calibration's factor on the raw spread stays within these (a raw spread near 0, a robot
@@ -64,7 +67,8 @@ void SpeedProfile::add(const SyncMessage& m) {
   const double to_goal = m.goal ? std::hypot(m.goal->x() - m.pose.x, m.goal->y() - m.pose.y)
                                 : std::numeric_limits<double>::infinity();
   syncs_.push_back({m.stamp, m.pose.x, m.pose.y, std::abs(m.v), std::abs(m.omega), m.pose.theta,
-                    m.omega, to_goal});
+                    m.omega, to_goal, m.goal ? m.goal->x() : m.pose.x,
+                    m.goal ? m.goal->y() : m.pose.y});
   if (syncs_.size() > history_) syncs_.pop_front();
 }
 
@@ -154,8 +158,30 @@ double SpeedProfile::travel_residual(bool standing, double cruise, double tau,
     sum += r * r;
     ++n;
   }
-  // until the stream has shown enough: half the cruise speed of doubt
-  return n >= p.min_samples ? sum / static_cast<double>(n) : 0.25 * cruise * cruise;
+  // until the stream has shown enough: half the cruise speed of doubt; then that as one pair
+  // (without it, a stream of standing syncs that all stayed gives a raw spread of 0, and the
+  // calibration's factor for a robot that then left one is unbounded)
+  const double doubt = 0.25 * cruise * cruise;
+  return n >= p.min_samples ? (sum + doubt) / static_cast<double>(n + 1) : doubt;
+}
+
+double SpeedProfile::beyond_goal(double cruise, double tau, const PssParams& p) const {
+  double beyond = 0.0, expected = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 1; i < syncs_.size(); ++i) {
+    const Seen& a = syncs_[i - 1];
+    const Seen& b = syncs_[i];
+    const double dt = b.stamp - a.stamp;
+    if (a.v < p.driving_speed || !std::isfinite(a.to_goal) || !(dt > 0.0) || dt > kPersistenceGap)
+      continue;
+    // how much farther than its goal the speed model would have taken it
+    const double past = expected_travel(a.v, dt, cruise, tau) - a.to_goal;
+    if (!(past > 0.0)) continue;
+    beyond += (b.x - a.goal_x) * (b.x - a.goal_x) + (b.y - a.goal_y) * (b.y - a.goal_y);
+    expected += past * past;
+    ++n;
+  }
+  return n >= p.min_samples ? std::sqrt(beyond / expected) : kDefaultBeyondGoal;
 }
 
 std::optional<SpeedProfile::Departure> SpeedProfile::departure(double cruise,
@@ -325,7 +351,9 @@ double PssPredictor::floor_spread() const {
 
 double PssPredictor::raw_spread(double h, double scatter) const {
   // per axis: the radial variances halved
-  return std::sqrt(0.5 * scatter + 0.5 * params_.residual_scale * residual_ * h * h);
+  const double gone_on = arrived_ ? beyond_ * cruise_ * std::max(0.0, h - *arrived_) : 0.0;
+  return std::sqrt(0.5 * scatter + 0.5 * params_.residual_scale * residual_ * h * h +
+                   0.5 * gone_on * gone_on);
 }
 
 std::optional<PssPredictor::CalibrationPair> PssPredictor::calibration_error(
@@ -574,6 +602,8 @@ void PssPredictor::begin(const SyncMessage& m) {
   jitter_ = profile_.position_jitter(params_);
   residual_ = profile_.travel_residual(std::abs(m.v) < params_.driving_speed, cruise_, speed_time_,
                                        params_);
+  beyond_ = profile_.beyond_goal(cruise_, speed_time_, params_);
+  arrived_.reset();
   sync_speed_ = std::clamp(m.v, 0.0, lim.v_max);
   sync_turn_ = std::clamp(m.omega, -lim.omega_max, lim.omega_max);
   // a sync driving or turning faster than the learned limits keeps its own (this leg's)
@@ -665,7 +695,11 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   // at the goal it stops and stays, or, at a stop when synced, leaves it when robots leave them:
   // along the heading it turns to, as without a goal
   const double t = static_cast<double>(k) * params_.step;
-  if (goal_ && !at_goal_ && (p - *goal_).norm() <= params_.goal_tolerance) at_goal_ = true;
+  if (goal_ && !at_goal_ && (p - *goal_).norm() <= params_.goal_tolerance) {
+    at_goal_ = true;
+    // driven to (a sync standing at its goal leaves it, or not, as the stream has shown)
+    if (k > 0 && !departure_) arrived_ = t;
+  }
   if (at_goal_ && departure_ && t >= std::max(departure_->wait, departure_->turn)) {
     heading_ = Eigen::Vector2d(std::cos(departure_heading_), std::sin(departure_heading_));
     departure_from_ = p;

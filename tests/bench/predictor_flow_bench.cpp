@@ -204,6 +204,27 @@ void BM_ReplayLog20min(benchmark::State& state) {
 }
 BENCHMARK(BM_ReplayLog20min)->Unit(benchmark::kMillisecond)->Iterations(1);
 
+// A robot rebuilt from its learning window (after an eviction or a restart, with nothing handed
+// on) answering its first request with the spread: it learns the window's syncs, rolls the
+// look-ahead's shadows over their pairs, syncs the newest and replays the calibration's pairs
+// with the ensemble. An hour of the log's robot is longer than the window.
+void BM_RebuildWithSpread(benchmark::State& state) {
+  static const Log log = make_log(office(), 3600.0, 7);
+  const ValueIterationPlanner planner(office());
+  const auto probe = make_predictor("pss", office(), planner);
+  const std::size_t window = std::min(probe->learning_window(), log.syncs.size());
+  const std::size_t first = log.syncs.size() - window;
+  for (auto _ : state) {
+    const auto p = make_predictor("pss", office(), planner);
+    for (std::size_t i = first; i + 1 < log.syncs.size(); ++i) p->learn(log.syncs[i]);
+    p->sync(log.syncs.back());
+    p->enable_spread(true);
+    benchmark::DoNotOptimize(p->predict(log.syncs.back().stamp + 6.0));
+  }
+  state.counters["window"] = static_cast<double>(window);
+}
+BENCHMARK(BM_RebuildWithSpread)->Unit(benchmark::kMillisecond)->Iterations(3);
+
 // the predictors compared, by name
 std::vector<std::pair<std::string, Factory>> predictors() {
   std::vector<std::pair<std::string, Factory>> out;

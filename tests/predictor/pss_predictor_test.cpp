@@ -384,6 +384,58 @@ TEST(SpeedProfile, NoDepartureWhenTheRobotStaysOrLeavesAnyWay) {
   EXPECT_FALSE(early.departure(0.3, params));
 }
 
+// A robot that drives along y = 3 at 0.5 m/s, a sync every 6 s, each with a goal 1 m ahead:
+// the next sync finds it 3 m on (it goes on beyond its goals) or at that goal (it stops there).
+std::vector<SyncMessage> through_goals(int n, bool goes_on) {
+  std::vector<SyncMessage> stream;
+  double x = 2.0;
+  for (int i = 0; i < n; ++i) {
+    stream.push_back(sync_at(6.0 * i, {x, 3.0, 0.0}, 0.5, 0.0, Eigen::Vector2d(x + 1.0, 3.0)));
+    x += goes_on ? 3.0 : 1.0;
+  }
+  return stream;
+}
+
+TEST(SpeedProfile, LearnsHowFarTheRobotGoesOnFromTheGoalsItReaches) {
+  PssParams params;
+  // at its cruise speed the speed model takes it 3 m in 6 s, 2 m beyond the goal
+  SpeedProfile on, stops, early;
+  for (const auto& m : through_goals(10, true)) on.add(m);
+  for (const auto& m : through_goals(10, false)) stops.add(m);
+  for (const auto& m : through_goals(3, true)) early.add(m);
+  // it went on exactly those 2 m, straight away from the goal
+  EXPECT_NEAR(on.beyond_goal(0.5, 4.0, params), 1.0, 1e-12);
+  EXPECT_NEAR(stops.beyond_goal(0.5, 4.0, params), 0.0, 1e-12);
+  // two pairs are fewer than min_samples: the default doubt
+  EXPECT_DOUBLE_EQ(early.beyond_goal(0.5, 4.0, params), 0.5);
+}
+
+TEST(SpeedProfile, ARobotThatAlwaysStayedKeepsADoubtOfLeaving) {
+  PssParams params;
+  SpeedProfile staying;
+  for (int i = 0; i < 10; ++i)
+    staying.add(sync_at(6.0 * i, {2.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(2.0, 2.0)));
+  // nine pairs that did not move and one of the default doubt, (cruise / 2)^2
+  EXPECT_DOUBLE_EQ(staying.travel_residual(true, 0.5, 4.0, params), 0.25 * 0.25 / 10.0);
+}
+
+TEST(PssPredictor, TheSpreadOfARolloutAtItsGoalGrowsAsRobotsGoOnFromTheirs) {
+  const auto world = test::box_room(140.0f, 6.0f);
+  const ValueIterationPlanner planner(*world);
+  PssPredictor p(*world, planner);
+  p.enable_spread(true);
+  for (const auto& m : through_goals(20, true)) p.sync(m);
+  const double newest = p.last_sync().stamp;
+  ASSERT_TRUE(p.predict(newest + 8.0).v < 1e-6);  // the rollout stands at its goal, 1 m on
+  // the raw spread 20 s after the sync (the spread over its calibrated factor; the floor,
+  // 0.02 m in quadrature, is negligible): the robot may have gone on at its 0.5 m/s since the
+  // rollout arrived (within 8 s): at least sqrt(0.5) 0.5 (20 - 8) = 4.2 m per axis. The travel
+  // residual alone (a robot at its cruise speed throughout, the default doubt as one pair of
+  // 19) and the members' scatter at the same goal would give about 1 m.
+  const double spread = *p.predict(newest + 20.0).spread;
+  EXPECT_GT(spread / p.spread_scale(20.0), 4.2);
+}
+
 TEST(PssPredictor, LeavesAStopAsTheStreamShowsTheRobotLeavingThem) {
   const auto world = test::box_room(12.0f, 12.0f);
   const ValueIterationPlanner planner(*world);
@@ -473,12 +525,14 @@ TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
     PssPredictor p(*world, planner);
     p.enable_spread(true);
     for (const auto& m : stream) p.sync(m);
-    const std::size_t pairs = p.params().calibration_pairs;
+    // all the stream's pairs (fewer than calibration_pairs)
+    const std::size_t pairs = stream.size() - 1;
+    ASSERT_LT(pairs, p.params().calibration_pairs);
     ASSERT_EQ(p.calibration().size(), pairs);
     const double spread = *p.predict(stream.back().stamp + 6.0).spread;
     spreads.push_back(spread);
-    // the share of the last pairs' errors within 2 spreads: calibration_coverage (0.92), less
-    // what the quantile of 48 samples allows (the raw spread it scales moves along the stream,
+    // the share of the last pairs' errors within 2 spreads: calibration_coverage (0.94), less
+    // what the quantile of 59 samples allows (the raw spread it scales moves along the stream,
     // as the travel residual is learned)
     std::size_t within = 0;
     for (std::size_t i = errors.size() - pairs; i < errors.size(); ++i)
@@ -486,12 +540,15 @@ TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
     const double share = static_cast<double>(within) / static_cast<double>(pairs);
     EXPECT_GE(share, 0.8) << sigma;
     // the raw spread knows nothing of sideways errors: without the calibration, far too narrow
-    EXPECT_GT(p.spread_scale(6.0), 3.0) << sigma;
+    // for errors of 0.5 m (for 0.1 m its travel doubt, the default as one pair, is about right)
+    if (sigma == 0.5) EXPECT_GT(p.spread_scale(6.0), 3.0);
   }
-  // errors 5 times smaller, spread about 5 times smaller: the quantile of 48 samples of each
-  // and the floor (0.02 m in quadrature) keep it from being exactly 5
+  // errors 5 times smaller, spread about 5 times smaller: the quantile of 59 samples of each,
+  // the floor (0.02 m in quadrature) and the first pairs keep it from being exactly 5 (their raw
+  // spread is the travel residual's default doubt, before the stream has shown the robot
+  // driving as predicted: wide against the smaller errors, their factors fall below the rest)
   EXPECT_GT(spreads[0] / spreads[1], 3.5);
-  EXPECT_LT(spreads[0] / spreads[1], 6.5);
+  EXPECT_LT(spreads[0] / spreads[1], 7.0);
 }
 
 TEST(PssPredictor, TheSpreadIsTheSameWhenAskedForLateOrAfterCatchingUp) {

@@ -41,17 +41,20 @@
 // robot really gets along it, including leaving a stop — is the stream's own residual of the
 // travelled distance between consecutive syncs against the speed model, for syncs that stand
 // and that drive apart. Together they give the raw 1-sigma radius sqrt(ensemble variance + that
-// residual) of the motion; the spread is it, scaled, with the localisation's jitter in
-// quadrature. The scale is what the stream shows of this predictor's own errors: on each sync,
-// where the rollout from the previous one put the robot at this sync's stamp against where it
-// is, over the raw spread there (its ensemble's too), for the last `calibration_pairs` pairs. It
-// puts `calibration_coverage` of those errors within 2 spreads, the pairs about as far apart as the
-// time asked for weighing most (a robot's errors do not grow alike at every gap); it is drawn
-// towards all pairs' scale, and that towards 1, while there are fewer than `calibration_prior`
-// pairs; longer after a sync than any pair was apart, the spread is not narrowed below the raw
-// one. Pairs the predictor did not roll out itself (learned only, or before the spread was
-// asked for) are replayed from the learning window when the spread is next needed, so that the
-// scale, too, is the same however the syncs arrived.
+// residual) of the motion, and, once the rollout stands at the goal it drove to, how far the
+// stream has shown robots go on from the goals they reach (a goal may be a point of the way, not
+// its end); the spread is it, scaled, with the localisation's jitter in quadrature. The scale is
+// what the stream shows of this predictor's own errors: on each sync, where the rollout from the
+// previous one put the robot at this sync's stamp against where it is, over the raw spread there
+// (its ensemble's too), for the last `calibration_pairs` pairs (enough that the gaps of two
+// packets lost in a row, one pair in twenty at a quarter lost, are among them by the handful).
+// It puts `calibration_coverage` of those errors within 2 spreads, the pairs about as far apart
+// as the time asked for weighing most (a robot's errors do not grow alike at every gap); it is
+// drawn towards all pairs' scale, and that towards 1, while there are fewer than
+// `calibration_prior` pairs; longer after a sync than any pair was apart, the spread is not
+// narrowed below the raw one. Pairs the predictor did not roll out itself (learned only, or
+// before the spread was asked for) are replayed from the learning window when the spread is next
+// needed, so that the scale, too, is the same however the syncs arrived.
 //
 // The rollout is on a fixed grid of steps from the sync (RolloutPredictor): forward queries
 // continue it, an earlier query restarts it, and the same syncs and time give the same state.
@@ -111,10 +114,11 @@ struct PssParams {
   double residual_scale = 2.0;   // of the travel residual in the spread: real errors, a
                                  // robot that stops and goes, are heavier-tailed than Gaussian
   // the spread's own calibration: the prediction's errors at the last pairs of syncs scale it
-  std::size_t calibration_pairs = 48;  // the most recent pairs of consecutive syncs
-  double calibration_coverage = 0.92;  // of their errors within 2 spreads
+  std::size_t calibration_pairs = 96;  // the most recent pairs of consecutive syncs
+  double calibration_coverage = 0.94;  // of their errors within 2 spreads (mid-gap errors grow
+                                       // otherwise than at the pairs' ends: 0.92 covered 84%)
   double calibration_prior = 8.0;      // pairs needed before the calibration counts in full
-  double calibration_width = 0.35;     // of ln(gap): the pairs of gaps like the one asked for
+  double calibration_width = 0.25;     // of ln(gap): the pairs of gaps like the one asked for
 };
 
 // What the sync stream tells about how the robot really drives.
@@ -137,9 +141,17 @@ class SpeedProfile {
   double speed_persistence(double cruise, double fallback, const PssParams& p) const;
 
   // How wrong that speed model is about the distance travelled: the mean of (residual / time
-  // apart)^2 over consecutive pairs whose first sync stands (standing) or drives, m^2/s^2;
-  // (cruise / 2)^2 until there are min_samples of them.
+  // apart)^2 over consecutive pairs whose first sync stands (standing) or drives, m^2/s^2, with
+  // one pair of the default doubt, (cruise / 2)^2, among them (a stream whose standing robot
+  // always stayed has not shown that it never leaves); that doubt until there are min_samples.
   double travel_residual(bool standing, double cruise, double tau, const PssParams& p) const;
+
+  // How far a robot goes on from a goal it reaches, over the consecutive pairs whose first sync
+  // drives with a goal nearer than the speed model expects it to travel until the second: the
+  // root of sum |second - goal|^2 / sum (that travel - distance to the goal)^2, the doubt per
+  // metre the robot would have gone on (0: its goals are where it stops; 1: it drives on as
+  // fast, straight away from them). 0.5 until there are min_samples such pairs.
+  double beyond_goal(double cruise, double tau, const PssParams& p) const;
 
   // How a robot that stands at its goal leaves that stop, from the consecutive syncs whose first
   // stands within 0.3 m of its goal: the median time it stays (the hazard of leaving
@@ -166,6 +178,7 @@ class SpeedProfile {
     double stamp, x, y, v, omega;  // |v| and |omega|
     double theta, turn;            // the heading and the signed turn rate
     double to_goal;                // m from the goal (infinite without one)
+    double goal_x, goal_y;         // the goal (the position itself without one)
   };
   // the distance the speed model expects in dt from speed v0
   static double expected_travel(double v0, double dt, double cruise, double tau);
@@ -245,7 +258,8 @@ class PssPredictor : public RolloutPredictor {
   // the ensemble's members: this predictor's parameters, perturbed, with noisy sensors
   void build_ensemble();
   // the least spread (the localisation's jitter), and the raw spread of the motion `h` seconds
-  // after the sync, given the ensemble's scatter (m^2), which the calibration scales
+  // after the sync, given the ensemble's scatter (m^2), which the calibration scales; a rollout
+  // that stands at the goal it drove to adds how far the robot may have gone on since
   double floor_spread() const;
   // the members' mean squared distance from `pose` at t (m^2)
   double scatter_about(double t, const Pose2& pose);
@@ -311,7 +325,9 @@ class PssPredictor : public RolloutPredictor {
   std::optional<Eigen::Vector2d> departure_from_;  // the stop it left
   double cruise_ = 0.0, speed_time_ = 0.0;         // learned, for this rollout
   double residual_ = 0.0;                          // travel residual of this sync's kind, m^2/s^2
-  double jitter_ = 0.0;                            // of the reported positions, m
+  double beyond_ = 0.0;              // doubt per metre gone on from a goal reached (learned)
+  std::optional<double> arrived_;    // s after the sync: the rollout reached the goal it drove to
+  double jitter_ = 0.0;              // of the reported positions, m
   bool at_goal_ = false;
 };
 
