@@ -40,6 +40,8 @@ constexpr double kDefaultPersistence = 4.0;
 // the doubt about where a robot that reached its goal has gone since, per metre the speed model
 // would have taken it on, until the stream has shown it (as the travel residual's: half)
 constexpr double kDefaultBeyondGoal = 0.5;
+// and at most this (pairs whose travel beyond the goal was short say little of the ratio)
+constexpr double kMostBeyondGoal = 2.0;
 // two positions of a standing robot further apart than this are a move, not jitter
 constexpr double kJitterMost = 0.3;  // m
 // the calibration's factor on the raw spread stays within these (a raw spread near 0, a robot
@@ -181,7 +183,8 @@ double SpeedProfile::beyond_goal(double cruise, double tau, const PssParams& p) 
     expected += past * past;
     ++n;
   }
-  return n >= p.min_samples ? std::sqrt(beyond / expected) : kDefaultBeyondGoal;
+  if (n < std::max<std::size_t>(p.min_samples, 1)) return kDefaultBeyondGoal;
+  return std::min(std::sqrt(beyond / expected), kMostBeyondGoal);
 }
 
 std::optional<SpeedProfile::Departure> SpeedProfile::departure(double cruise,
@@ -604,6 +607,7 @@ void PssPredictor::begin(const SyncMessage& m) {
                                        params_);
   beyond_ = profile_.beyond_goal(cruise_, speed_time_, params_);
   arrived_.reset();
+  drives_to_goal_ = true;
   sync_speed_ = std::clamp(m.v, 0.0, lim.v_max);
   sync_turn_ = std::clamp(m.omega, -lim.omega_max, lim.omega_max);
   // a sync driving or turning faster than the learned limits keeps its own (this leg's)
@@ -624,8 +628,10 @@ void PssPredictor::begin(const SyncMessage& m) {
   // standing at its goal: it leaves that stop as the stream has shown robots leave them
   departure_.reset();
   departure_from_.reset();
-  if (params_.depart && goal_ && std::abs(m.v) < params_.driving_speed &&
-      (Eigen::Vector2d(m.pose.x, m.pose.y) - *goal_).norm() <= kJitterMost) {
+  if (goal_ && std::abs(m.v) < params_.driving_speed &&
+      (Eigen::Vector2d(m.pose.x, m.pose.y) - *goal_).norm() <= kJitterMost)
+    drives_to_goal_ = false;
+  if (params_.depart && !drives_to_goal_) {
     departure_ = profile_.departure(cruise_, params_);
     if (departure_) departure_heading_ = m.pose.theta + m.omega * departure_->turn;
   }
@@ -698,7 +704,7 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   if (goal_ && !at_goal_ && (p - *goal_).norm() <= params_.goal_tolerance) {
     at_goal_ = true;
     // driven to (a sync standing at its goal leaves it, or not, as the stream has shown)
-    if (k > 0 && !departure_) arrived_ = t;
+    if (drives_to_goal_) arrived_ = t;
   }
   if (at_goal_ && departure_ && t >= std::max(departure_->wait, departure_->turn)) {
     heading_ = Eigen::Vector2d(std::cos(departure_heading_), std::sin(departure_heading_));

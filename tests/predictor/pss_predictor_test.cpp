@@ -430,10 +430,16 @@ TEST(PssPredictor, TheSpreadOfARolloutAtItsGoalGrowsAsRobotsGoOnFromTheirs) {
   // the raw spread 20 s after the sync (the spread over its calibrated factor; the floor,
   // 0.02 m in quadrature, is negligible): the robot may have gone on at its 0.5 m/s since the
   // rollout arrived (within 8 s): at least sqrt(0.5) 0.5 (20 - 8) = 4.2 m per axis. The travel
-  // residual alone (a robot at its cruise speed throughout, the default doubt as one pair of
-  // 19) and the members' scatter at the same goal would give about 1 m.
+  // residual alone (a robot at its cruise speed throughout, the default doubt as one pair
+  // among 20) and the members' scatter at the same goal would give about 1 m.
   const double spread = *p.predict(newest + 20.0).spread;
   EXPECT_GT(spread / p.spread_scale(20.0), 4.2);
+  // the next sync's goal is 100 m on: its rollout drives for all of the 20 s, and the spread
+  // has nothing of the goal the rollout before it reached (the 1 m above, with 2 m of margin
+  // for the members' scatter along the hall)
+  p.sync(sync_at(newest + 6.0, {59.0 + 3.0, 3.0, 0.0}, 0.5, 0.0, Eigen::Vector2d(130.0, 3.0)));
+  ASSERT_GT(p.predict(newest + 26.0).v, 0.3);
+  EXPECT_LT(*p.predict(newest + 26.0).spread / p.spread_scale(20.0), 2.0);
 }
 
 TEST(PssPredictor, LeavesAStopAsTheStreamShowsTheRobotLeavingThem) {
@@ -504,7 +510,7 @@ std::vector<SyncMessage> displaced_drive(const World& world, const ValueIteratio
   PssPredictor gen(world, planner);
   Rng rng(23);
   std::vector<SyncMessage> out{sync_at(0.0, {2.0, 3.0, 0.0}, 0.3, 0.0)};
-  for (int i = 1; i < 60; ++i) {
+  for (int i = 1; i < 110; ++i) {
     gen.sync(out.back());
     const double t = 6.0 * i;
     const PredictedState p = gen.predict(t);
@@ -516,7 +522,8 @@ std::vector<SyncMessage> displaced_drive(const World& world, const ValueIteratio
 }
 
 TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
-  const auto world = test::box_room(140.0f, 6.0f);
+  // 110 syncs 1.8 m apart: more pairs than the calibration keeps
+  const auto world = test::box_room(220.0f, 6.0f);
   const ValueIterationPlanner planner(*world);
   std::vector<double> spreads;
   for (double sigma : {0.5, 0.1}) {
@@ -525,14 +532,13 @@ TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
     PssPredictor p(*world, planner);
     p.enable_spread(true);
     for (const auto& m : stream) p.sync(m);
-    // all the stream's pairs (fewer than calibration_pairs)
-    const std::size_t pairs = stream.size() - 1;
-    ASSERT_LT(pairs, p.params().calibration_pairs);
+    const std::size_t pairs = p.params().calibration_pairs;
+    ASSERT_GT(stream.size() - 1, pairs);
     ASSERT_EQ(p.calibration().size(), pairs);
     const double spread = *p.predict(stream.back().stamp + 6.0).spread;
     spreads.push_back(spread);
     // the share of the last pairs' errors within 2 spreads: calibration_coverage (0.94), less
-    // what the quantile of 59 samples allows (the raw spread it scales moves along the stream,
+    // what the quantile of 96 samples allows (the raw spread it scales moves along the stream,
     // as the travel residual is learned)
     std::size_t within = 0;
     for (std::size_t i = errors.size() - pairs; i < errors.size(); ++i)
@@ -543,12 +549,10 @@ TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
     // for errors of 0.5 m (for 0.1 m its travel doubt, the default as one pair, is about right)
     if (sigma == 0.5) EXPECT_GT(p.spread_scale(6.0), 3.0);
   }
-  // errors 5 times smaller, spread about 5 times smaller: the quantile of 59 samples of each,
-  // the floor (0.02 m in quadrature) and the first pairs keep it from being exactly 5 (their raw
-  // spread is the travel residual's default doubt, before the stream has shown the robot
-  // driving as predicted: wide against the smaller errors, their factors fall below the rest)
+  // errors 5 times smaller, spread about 5 times smaller: the quantile of 96 samples of each
+  // and the floor (0.02 m in quadrature) keep it from being exactly 5
   EXPECT_GT(spreads[0] / spreads[1], 3.5);
-  EXPECT_LT(spreads[0] / spreads[1], 7.0);
+  EXPECT_LT(spreads[0] / spreads[1], 6.5);
 }
 
 TEST(PssPredictor, TheSpreadIsTheSameWhenAskedForLateOrAfterCatchingUp) {

@@ -146,11 +146,11 @@ class SpeedProfile {
   // always stayed has not shown that it never leaves); that doubt until there are min_samples.
   double travel_residual(bool standing, double cruise, double tau, const PssParams& p) const;
 
-  // How far a robot goes on from a goal it reaches, over the consecutive pairs whose first sync
+  // How far from a goal it reached a robot is, over the consecutive pairs whose first sync
   // drives with a goal nearer than the speed model expects it to travel until the second: the
   // root of sum |second - goal|^2 / sum (that travel - distance to the goal)^2, the doubt per
   // metre the robot would have gone on (0: its goals are where it stops; 1: it drives on as
-  // fast, straight away from them). 0.5 until there are min_samples such pairs.
+  // fast, straight away from them), at most 2. 0.5 until there are min_samples such pairs.
   double beyond_goal(double cruise, double tau, const PssParams& p) const;
 
   // How a robot that stands at its goal leaves that stop, from the consecutive syncs whose first
@@ -327,6 +327,7 @@ class PssPredictor : public RolloutPredictor {
   double residual_ = 0.0;                          // travel residual of this sync's kind, m^2/s^2
   double beyond_ = 0.0;              // doubt per metre gone on from a goal reached (learned)
   std::optional<double> arrived_;    // s after the sync: the rollout reached the goal it drove to
+  bool drives_to_goal_ = true;       // the sync does not stand at its goal
   double jitter_ = 0.0;              // of the reported positions, m
   bool at_goal_ = false;
 };
