@@ -437,7 +437,8 @@ TEST(PssPredictor, TheSpreadOfARolloutAtItsGoalGrowsAsRobotsGoOnFromTheirs) {
   // the next sync's goal is 100 m on: its rollout drives for all of the 20 s, and the spread
   // has nothing of the goal the rollout before it reached (the 1 m above, with 2 m of margin
   // for the members' scatter along the hall)
-  p.sync(sync_at(newest + 6.0, {59.0 + 3.0, 3.0, 0.0}, 0.5, 0.0, Eigen::Vector2d(130.0, 3.0)));
+  const double x = p.last_sync().pose.x + 3.0;
+  p.sync(sync_at(newest + 6.0, {x, 3.0, 0.0}, 0.5, 0.0, Eigen::Vector2d(130.0, 3.0)));
   ASSERT_GT(p.predict(newest + 26.0).v, 0.3);
   EXPECT_LT(*p.predict(newest + 26.0).spread / p.spread_scale(20.0), 2.0);
 }

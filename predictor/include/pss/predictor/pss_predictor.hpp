@@ -325,10 +325,10 @@ class PssPredictor : public RolloutPredictor {
   std::optional<Eigen::Vector2d> departure_from_;  // the stop it left
   double cruise_ = 0.0, speed_time_ = 0.0;         // learned, for this rollout
   double residual_ = 0.0;                          // travel residual of this sync's kind, m^2/s^2
-  double beyond_ = 0.0;              // doubt per metre gone on from a goal reached (learned)
-  std::optional<double> arrived_;    // s after the sync: the rollout reached the goal it drove to
-  bool drives_to_goal_ = true;       // the sync does not stand at its goal
-  double jitter_ = 0.0;              // of the reported positions, m
+  double beyond_ = 0.0;            // doubt per metre gone on from a goal reached (learned)
+  std::optional<double> arrived_;  // s after the sync: the rollout reached the goal it drove to
+  bool drives_to_goal_ = true;     // the sync does not stand at its goal
+  double jitter_ = 0.0;            // of the reported positions, m
   bool at_goal_ = false;
 };
 
