@@ -355,7 +355,10 @@ double PssPredictor::floor_spread() const {
 double PssPredictor::raw_spread(double h, double scatter) const {
   // per axis: the radial variances halved
   const double gone_on = arrived_ ? beyond_ * cruise_ * std::max(0.0, h - *arrived_) : 0.0;
-  return std::sqrt(0.5 * scatter + 0.5 * params_.residual_scale * residual_ * h * h +
+  // how far along its route the robot has got is in doubt until the rollout reached the route's
+  // end; after that the robot is behind it (less and less) or has gone on
+  const double along = arrived_ ? std::min(h, *arrived_) : h;
+  return std::sqrt(0.5 * scatter + 0.5 * params_.residual_scale * residual_ * along * along +
                    0.5 * gone_on * gone_on);
 }
 
@@ -490,15 +493,23 @@ double PssPredictor::choose_lookahead(double stamp) const {
                                              missed.begin())];
 }
 
+double predictive_widening(double n, double p) {
+  n = std::max(n, 1.0);
+  const double known = -std::log1p(-p);  // -ln(1 - p)
+  return std::sqrt(n * std::expm1(known / n) / known);
+}
+
 void PssPredictor::update_pooled_scale() {
   // all pairs alike: the factor that puts the coverage's share of the errors within 2 raw
-  // spreads, drawn towards 1 (geometrically) while there are few
+  // spreads, widened for how few they are and drawn towards 1 (geometrically) while there are
+  // fewer than the prior's
   pooled_scale_ = 1.0;
   if (calibration_.empty()) return;
   std::vector<double> errors;
   for (const CalibrationPair& c : calibration_) errors.push_back(c.error);
   const double n = static_cast<double>(errors.size());
-  const double k = std::clamp(0.5 * percentile(std::move(errors), params_.calibration_coverage),
+  const double k = std::clamp(0.5 * percentile(std::move(errors), params_.calibration_coverage) *
+                                  predictive_widening(n, params_.calibration_coverage),
                               kLeastScale, kMostScale);
   pooled_scale_ = std::exp(std::min(1.0, n / params_.calibration_prior) * std::log(k));
 }
@@ -532,9 +543,11 @@ double PssPredictor::spread_scale(double h) const {
       break;
     }
   }
-  // those pairs' factor, drawn towards the pooled one while their effective number is small
+  // those pairs' factor, widened for their effective number and drawn towards the pooled one
+  // while it is small
   const double n = sum * sum / sum2;
-  const double k = std::clamp(0.5 * q, kLeastScale, kMostScale);
+  const double k = std::clamp(0.5 * q * predictive_widening(n, params_.calibration_coverage),
+                              kLeastScale, kMostScale);
   const double a = std::min(1.0, n / params_.calibration_prior);
   const double scale = std::exp(a * std::log(k) + (1.0 - a) * std::log(pooled_scale_));
   // longer after a sync than any pair was apart, errors may grow faster than the pairs showed:

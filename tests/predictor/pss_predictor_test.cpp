@@ -443,6 +443,28 @@ TEST(PssPredictor, TheSpreadOfARolloutAtItsGoalGrowsAsRobotsGoOnFromTheirs) {
   EXPECT_LT(*p.predict(newest + 26.0).spread / p.spread_scale(20.0), 2.0);
 }
 
+TEST(PssPredictor, TheTravelDoubtOfARolloutEndsAtTheGoalItReached) {
+  const auto world = test::box_room(140.0f, 6.0f);
+  const ValueIterationPlanner planner(*world);
+  PssParams params;
+  params.spread_floor = 0.0;  // the spread over its calibrated factor is then the raw spread
+  PssPredictor p(*world, planner, params);
+  p.enable_spread(true);
+  // a robot that stops at its goals 1 m on, where the speed model would take it 3 m: a travel
+  // residual of metres, and no doubt of its going on
+  for (const auto& m : through_goals(20, false)) p.sync(m);
+  const double newest = p.last_sync().stamp;
+  ASSERT_TRUE(p.predict(newest + 6.0).v < 1e-6);  // the rollout stands at its goal
+  // the raw spread is what it was when the rollout arrived (within 4 s): 1% for the members'
+  // scatter, which settles as the last of them stop within the goal's tolerance
+  const double at_goal = *p.predict(newest + 6.0).spread / p.spread_scale(6.0);
+  const double later = *p.predict(newest + 20.0).spread / p.spread_scale(20.0);
+  EXPECT_GT(at_goal, 0.1);
+  EXPECT_NEAR(later, at_goal, 0.01 * at_goal);
+  // while it drives there, the doubt grows
+  EXPECT_LT(*p.predict(newest + 1.0).spread / p.spread_scale(1.0), 0.7 * at_goal);
+}
+
 TEST(PssPredictor, LeavesAStopAsTheStreamShowsTheRobotLeavingThem) {
   const auto world = test::box_room(12.0f, 12.0f);
   const ValueIterationPlanner planner(*world);
@@ -548,12 +570,41 @@ TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
     EXPECT_GE(share, 0.8) << sigma;
     // the raw spread knows nothing of sideways errors: without the calibration, far too narrow
     // for errors of 0.5 m (for 0.1 m its travel doubt, the default as one pair, is about right)
-    if (sigma == 0.5) EXPECT_GT(p.spread_scale(6.0), 3.0);
+    if (sigma == 0.5) {
+      EXPECT_GT(p.spread_scale(6.0), 3.0);
+    }
   }
   // errors 5 times smaller, spread about 5 times smaller: the quantile of 96 samples of each
   // and the floor (0.02 m in quadrature) keep it from being exactly 5
   EXPECT_GT(spreads[0] / spreads[1], 3.5);
   EXPECT_LT(spreads[0] / spreads[1], 6.5);
+}
+
+// The share of `trials` new 2-D Gaussian errors within the bound that the p-quantile of a
+// Rayleigh distribution gives at the scale estimated from n errors before them, widened by `widen`.
+double predictive_coverage(int n, double p, double widen, int trials) {
+  Rng rng(41);
+  int within = 0;
+  for (int t = 0; t < trials; ++t) {
+    double squares = 0.0;
+    for (int i = 0; i < n; ++i) squares += std::pow(rng.normal(), 2) + std::pow(rng.normal(), 2);
+    const double bound = std::sqrt(squares / n * -std::log1p(-p)) * widen;
+    within += std::hypot(rng.normal(), rng.normal()) <= bound;
+  }
+  return static_cast<double>(within) / trials;
+}
+
+TEST(PredictiveWidening, BoundsFromFewErrorsCoverNewOnesAsOftenAsAsked) {
+  // 40000 trials: the share's standard error is 0.0012 at 0.94; 0.005 is four of them
+  for (int n : {3, 8, 30}) {
+    EXPECT_NEAR(predictive_coverage(n, 0.94, predictive_widening(n, 0.94), 40000), 0.94, 0.005)
+        << n;
+  }
+  // unwidened, 3 errors' bound covers a new one 1 - (1 + 2 (-ln 0.06) / 6)^-3 = 86% of the time
+  EXPECT_NEAR(predictive_coverage(3, 0.94, 1.0, 40000), 0.862, 0.006);
+  EXPECT_NEAR(predictive_widening(3, 0.94), 1.287, 1e-3);
+  EXPECT_NEAR(predictive_widening(1e6, 0.94), 1.0, 1e-5);
+  EXPECT_DOUBLE_EQ(predictive_widening(0.2, 0.94), predictive_widening(1.0, 0.94));
 }
 
 TEST(PssPredictor, TheSpreadIsTheSameWhenAskedForLateOrAfterCatchingUp) {

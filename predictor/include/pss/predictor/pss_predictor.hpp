@@ -41,9 +41,10 @@
 // robot really gets along it, including leaving a stop — is the stream's own residual of the
 // travelled distance between consecutive syncs against the speed model, for syncs that stand
 // and that drive apart. Together they give the raw 1-sigma radius sqrt(ensemble variance + that
-// residual) of the motion, and, once the rollout stands at the goal it drove to, how far the
-// stream has shown robots go on from the goals they reach (a goal may be a point of the way, not
-// its end); the spread is it, scaled, with the localisation's jitter in quadrature. The scale is
+// residual) of the motion, and, once the rollout stands at the goal it drove to, that
+// residual's part no longer growing (the robot is behind it by less and less, or beyond) and
+// how far the stream has shown robots go on from the goals they reach (a goal may be a point of
+// the way, not its end); the spread is it, scaled, with the localisation's jitter in quadrature. The scale is
 // what the stream shows of this predictor's own errors: on each sync, where the rollout from the
 // previous one put the robot at this sync's stamp against where it is, over the raw spread there
 // (its ensemble's too), for the last `calibration_pairs` pairs (enough that the gaps of two
@@ -51,7 +52,9 @@
 // It puts `calibration_coverage` of those errors within 2 spreads, the pairs about as far apart
 // as the time asked for weighing most (a robot's errors do not grow alike at every gap); it is
 // drawn towards all pairs' scale, and that towards 1, while there are fewer than
-// `calibration_prior` pairs; longer after a sync than any pair was apart, the spread is not
+// `calibration_prior` pairs, and each is widened by how little its pairs tell of a new error
+// (predictive_widening of their number: a few pairs' largest error covers a new one only about
+// n/(n+1) of the time); longer after a sync than any pair was apart, the spread is not
 // narrowed below the raw one. Pairs the predictor did not roll out itself (learned only, or
 // before the spread was asked for) are replayed from the learning window when the spread is next
 // needed, so that the scale, too, is the same however the syncs arrived.
@@ -120,6 +123,14 @@ struct PssParams {
   double calibration_prior = 8.0;      // pairs needed before the calibration counts in full
   double calibration_width = 0.25;     // of ln(gap): the pairs of gaps like the one asked for
 };
+
+// How much wider than the p-quantile of n samples of an error a bound must be to hold a new
+// error as often, p: for 2-D Gaussian errors whose scale is estimated from n of them, the ratio
+// of a new one's square to that estimate is F(2, 2n)-distributed, whose p-quantile is
+// n ((1 - p)^(-1/n) - 1) where the known scale's is -ln(1 - p); the widening is the square root of
+// their ratio (at p = 0.94: 1.29 for 3 samples, 1.10 for 8, 1.01 for 72, 1 for many). n below 1
+// counts as 1.
+double predictive_widening(double n, double p);
 
 // What the sync stream tells about how the robot really drives.
 class SpeedProfile {
