@@ -111,17 +111,23 @@ double SpeedProfile::top_turn_rate() const {
 
 double SpeedProfile::expected_travel(double v0, double dt, double cruise, double tau) {
   // the integral of cruise + (v0 - cruise) exp(-t / tau) over [0, dt]
-  return cruise * dt + (v0 - cruise) * tau * (1.0 - std::exp(-dt / tau));
+  return cruise * dt - (v0 - cruise) * tau * std::expm1(-dt / tau);
 }
 
-double SpeedProfile::speed_persistence(double cruise, double fallback, const PssParams& p) const {
-  // the pairs of consecutive syncs that drive at both ends
+bool SpeedProfile::held_up(const Seen& a, const PssParams& p) {
+  return a.v < p.driving_speed && std::isfinite(a.to_goal) && a.to_goal > kJitterMost;
+}
+
+double SpeedProfile::persistence(bool held, double cruise, double fallback,
+                                 const PssParams& p) const {
+  // the pairs of consecutive syncs that drive at both ends, or whose first is held up
+  const auto counts = [&](const Seen& a, const Seen& b) {
+    const double dt = b.stamp - a.stamp;
+    if (!(dt > 0.0) || dt > kPersistenceGap) return false;
+    return held ? held_up(a, p) : a.v >= p.driving_speed && b.v >= p.driving_speed;
+  };
   std::size_t pairs = 0;
-  for (std::size_t i = 1; i < syncs_.size(); ++i) {
-    const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
-    pairs += syncs_[i - 1].v >= p.driving_speed && syncs_[i].v >= p.driving_speed && dt > 0.0 &&
-             dt <= kPersistenceGap;
-  }
+  for (std::size_t i = 1; i < syncs_.size(); ++i) pairs += counts(syncs_[i - 1], syncs_[i]);
   if (pairs < p.min_samples) return fallback;
   // the candidate that predicts their mean speeds best
   double best = fallback, best_error = std::numeric_limits<double>::infinity();
@@ -130,9 +136,8 @@ double SpeedProfile::speed_persistence(double cruise, double fallback, const Pss
     for (std::size_t i = 1; i < syncs_.size(); ++i) {
       const Seen& a = syncs_[i - 1];
       const Seen& b = syncs_[i];
+      if (!counts(a, b)) continue;
       const double dt = b.stamp - a.stamp;
-      if (a.v < p.driving_speed || b.v < p.driving_speed || !(dt > 0.0) || dt > kPersistenceGap)
-        continue;
       const double r =
           (std::hypot(b.x - a.x, b.y - a.y) - expected_travel(a.v, dt, cruise, tau)) / dt;
       error += r * r;
@@ -145,7 +150,20 @@ double SpeedProfile::speed_persistence(double cruise, double fallback, const Pss
   return best;
 }
 
-double SpeedProfile::travel_residual(bool standing, double cruise, double tau,
+double SpeedProfile::speed_persistence(double cruise, double fallback, const PssParams& p) const {
+  return persistence(false, cruise, fallback, p);
+}
+
+double SpeedProfile::hold_persistence(double cruise, double fallback, const PssParams& p) const {
+  return persistence(true, cruise, fallback, p);
+}
+
+SpeedProfile::Start SpeedProfile::start_of(const Seen& a, const PssParams& p) {
+  if (a.v >= p.driving_speed) return Start::driving;
+  return held_up(a, p) ? Start::held_up : Start::standing;
+}
+
+double SpeedProfile::travel_residual(Start start, double cruise, double tau,
                                      const PssParams& p) const {
   double sum = 0.0;
   std::size_t n = 0;
@@ -153,9 +171,9 @@ double SpeedProfile::travel_residual(bool standing, double cruise, double tau,
     const Seen& a = syncs_[i - 1];
     const Seen& b = syncs_[i];
     const double dt = b.stamp - a.stamp;
-    if ((a.v < p.driving_speed) != standing || !(dt > 0.0) || dt > kPersistenceGap) continue;
-    // a standing robot is expected to stay (its goal is where it stands or near)
-    const double expected = standing ? 0.0 : expected_travel(a.v, dt, cruise, tau);
+    if (start_of(a, p) != start || !(dt > 0.0) || dt > kPersistenceGap) continue;
+    // a robot standing at its goal (or without one) is expected to stay
+    const double expected = start == Start::standing ? 0.0 : expected_travel(a.v, dt, cruise, tau);
     const double r = (std::hypot(b.x - a.x, b.y - a.y) - expected) / dt;
     sum += r * r;
     ++n;
@@ -543,13 +561,16 @@ double PssPredictor::spread_scale(double h) const {
       break;
     }
   }
-  // those pairs' factor, widened for their effective number and drawn towards the pooled one
-  // while it is small
+  // those pairs' factor, widened for their effective number and, while that is small, drawn
+  // towards the pooled one, or the raw spread's 1 where the pooled is narrower (the pooled
+  // factor is mostly that of other gaps: a robot's errors grow faster than the raw spread from
+  // one gap to the next as often as slower)
   const double n = sum * sum / sum2;
   const double k = std::clamp(0.5 * q * predictive_widening(n, params_.calibration_coverage),
                               kLeastScale, kMostScale);
   const double a = std::min(1.0, n / params_.calibration_prior);
-  const double scale = std::exp(a * std::log(k) + (1.0 - a) * std::log(pooled_scale_));
+  const double scale =
+      std::exp(a * std::log(k) + (1.0 - a) * std::log(std::max(pooled_scale_, 1.0)));
   // longer after a sync than any pair was apart, errors may grow faster than the pairs showed:
   // no narrower than the raw spread there
   if (h <= longest) return scale;
@@ -616,8 +637,6 @@ void PssPredictor::begin(const SyncMessage& m) {
                     ? params_.speed_time
                     : profile_.speed_persistence(cruise_, kDefaultPersistence, params_);
   jitter_ = profile_.position_jitter(params_);
-  residual_ = profile_.travel_residual(std::abs(m.v) < params_.driving_speed, cruise_, speed_time_,
-                                       params_);
   beyond_ = profile_.beyond_goal(cruise_, speed_time_, params_);
   arrived_.reset();
   drives_to_goal_ = true;
@@ -648,6 +667,16 @@ void PssPredictor::begin(const SyncMessage& m) {
     departure_ = profile_.departure(cruise_, params_);
     if (departure_) departure_heading_ = m.pose.theta + m.omega * departure_->turn;
   }
+  // standing away from its goal (held up, or turning towards it): it gets going as the stream
+  // has shown held-up robots getting going
+  using Start = SpeedProfile::Start;
+  Start start = std::abs(m.v) >= params_.driving_speed ? Start::driving : Start::standing;
+  if (start == Start::standing && goal_ && drives_to_goal_) {
+    start = Start::held_up;
+    if (params_.speed_time <= 0.0)
+      speed_time_ = profile_.hold_persistence(cruise_, speed_time_, params_);
+  }
+  residual_ = profile_.travel_residual(start, cruise_, speed_time_, params_);
   // no goal: keep the sync's heading at the sync's speed
   if (!goal_) {
     heading_ = Eigen::Vector2d(std::cos(m.pose.theta), std::sin(m.pose.theta));

@@ -327,6 +327,49 @@ TEST(PssPredictor, LearnsHowLongTheSyncsSpeedPersists) {
   EXPECT_GE(steady.speed_persistence(), 16.0);
 }
 
+// A robot held up on its way along y = 2 to a goal 30 m on, a sync every 6 s: standing at each
+// sync, it is where it stood at the next (stuck) or `gets_going` m on.
+std::vector<SyncMessage> held_up(int n, double gets_going) {
+  std::vector<SyncMessage> stream;
+  double x = 2.0;
+  for (int i = 0; i < n; ++i) {
+    stream.push_back(sync_at(6.0 * i, {x, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(x + 30.0, 2.0)));
+    x += gets_going;
+  }
+  return stream;
+}
+
+TEST(SpeedProfile, LearnsHowSoonAHeldUpRobotGetsGoing) {
+  PssParams params;
+  SpeedProfile stuck, going, early;
+  for (const auto& m : held_up(8, 0.0)) stuck.add(m);
+  // at a cruise of 0.5 m/s, 2.5 m in 6 s: 1 s to get going (0.5 (6 - 1 (1 - e^-6)) = 2.5)
+  for (const auto& m : held_up(8, 0.5 * (6.0 - (1.0 - std::exp(-6.0))))) going.add(m);
+  for (const auto& m : held_up(3, 0.0)) early.add(m);
+  EXPECT_GE(stuck.hold_persistence(0.5, 4.0, params), 1e9);  // it stays
+  EXPECT_DOUBLE_EQ(going.hold_persistence(0.5, 4.0, params), 1.0);
+  // two pairs are fewer than min_samples: the fallback (the driving syncs' persistence)
+  EXPECT_DOUBLE_EQ(early.hold_persistence(0.5, 4.0, params), 4.0);
+  // the driving syncs' own persistence knows nothing of them
+  EXPECT_DOUBLE_EQ(stuck.speed_persistence(0.5, 4.0, params), 4.0);
+  // a robot that stayed where the model said: no residual but the default doubt as one pair
+  EXPECT_NEAR(stuck.travel_residual(SpeedProfile::Start::held_up, 0.5, 1e9, params),
+              0.25 * 0.25 / 8.0, 1e-12);  // the model's travel in 6 s at tau = 1e9 s: 5e-9 m
+}
+
+TEST(PssPredictor, AHeldUpRobotStaysWhereTheStreamShowsHeldUpRobotsStaying) {
+  const auto world = test::box_room(60.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  PssPredictor stuck(*world, planner), going(*world, planner);
+  for (const auto& m : held_up(8, 0.0)) stuck.sync(m);
+  for (const auto& m : held_up(8, 2.5)) going.sync(m);
+  const auto start = [](const PssPredictor& p) { return p.last_sync().pose.x; };
+  // 0.05 m: the window's first decisions before the speed model's (zero) speed holds it
+  EXPECT_LT(std::abs(stuck.predict(stuck.last_sync().stamp + 6.0).pose.x - start(stuck)), 0.05);
+  // 2.5 m by the next sync, less the acceleration the speed model does not know
+  EXPECT_GT(going.predict(going.last_sync().stamp + 6.0).pose.x - start(going), 2.0);
+}
+
 // A robot that, at each of its stops, turns at 0.3 rad/s and leaves along the heading 2 s of
 // that turn give it (0.6 rad on), 0.9 m on by the next sync 6 s later; between stops it drives at
 // 0.3 m/s. `leave` sets the direction it leaves in, relative to its heading at the stop, and
@@ -416,7 +459,8 @@ TEST(SpeedProfile, ARobotThatAlwaysStayedKeepsADoubtOfLeaving) {
   for (int i = 0; i < 10; ++i)
     staying.add(sync_at(6.0 * i, {2.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(2.0, 2.0)));
   // nine pairs that did not move and one of the default doubt, (cruise / 2)^2
-  EXPECT_DOUBLE_EQ(staying.travel_residual(true, 0.5, 4.0, params), 0.25 * 0.25 / 10.0);
+  EXPECT_DOUBLE_EQ(staying.travel_residual(SpeedProfile::Start::standing, 0.5, 4.0, params),
+                   0.25 * 0.25 / 10.0);
 }
 
 TEST(PssPredictor, TheSpreadOfARolloutAtItsGoalGrowsAsRobotsGoOnFromTheirs) {
@@ -605,6 +649,31 @@ TEST(PredictiveWidening, BoundsFromFewErrorsCoverNewOnesAsOftenAsAsked) {
   EXPECT_NEAR(predictive_widening(3, 0.94), 1.287, 1e-3);
   EXPECT_NEAR(predictive_widening(1e6, 0.94), 1.0, 1e-5);
   EXPECT_DOUBLE_EQ(predictive_widening(0.2, 0.94), predictive_widening(1.0, 0.94));
+}
+
+TEST(PssPredictor, WhereFewPairsWereAsFarApartTheSpreadIsDrawnTowardsTheRawOne) {
+  // a robot that drives up a long hall exactly as PSS predicts, 20 syncs 6 s apart and then two
+  // 12 s apart: no error at any pair, so the factor is the least there is (0.01)
+  const auto world = test::box_room(220.0f, 6.0f);
+  const ValueIterationPlanner planner(*world);
+  PssPredictor gen(*world, planner);
+  std::vector<SyncMessage> stream{sync_at(0.0, {2.0, 3.0, 0.0}, 0.3, 0.0)};
+  double t = 0.0;
+  for (int i = 1; i <= 22; ++i) {
+    gen.sync(stream.back());
+    t += i <= 20 ? 6.0 : 12.0;
+    const PredictedState q = gen.predict(t);
+    stream.push_back(sync_at(t, q.pose, q.v, q.omega));
+  }
+  PssPredictor p(*world, planner);
+  p.enable_spread(true);
+  for (const auto& m : stream) p.sync(m);
+  ASSERT_EQ(p.calibration().size(), 22u);
+  // 6 s after a sync, 20 pairs (more than the prior's 8) say so
+  EXPECT_LT(p.spread_scale(6.0), 0.011);  // 0.01, widened for 20 pairs by 3%
+  // 12 s after, two pairs (and the 6 s pairs, weighing exp(-0.5 (ln 2 / 0.25)^2) = 0.02 each)
+  // count for about a third of the prior: the rest is the raw spread's 1, not the 6 s pairs' 0.01
+  EXPECT_GT(p.spread_scale(12.0), 0.1);
 }
 
 TEST(PssPredictor, TheSpreadIsTheSameWhenAskedForLateOrAfterCatchingUp) {

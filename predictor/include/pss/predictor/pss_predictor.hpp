@@ -26,7 +26,9 @@
 // regularly than their data sheets. The median |v| of the syncs that drive is the cruise speed;
 // a high percentile of |omega| of those that move is the turn-rate limit; the speed of a sync
 // relaxes to the cruise speed with the time constant that best predicts, over the pairs of
-// consecutive syncs that drive, their mean speed between them; a robot faster than its data
+// consecutive syncs that drive, their mean speed between them (for a sync held up — standing
+// away from its goal, blocked or turning towards it — the one that best predicts how far held-up
+// syncs had got by the next: a robot stuck behind an obstacle stays); a robot faster than its data
 // sheet (a sync shows it) is simulated at its own speed. Until the stream has shown the robot
 // driving, half the data sheet's speed is assumed. How tightly the robot holds to the plan — a
 // robot that cuts across open halls, or one that keeps to the shortest path — is the look-ahead
@@ -44,15 +46,15 @@
 // residual) of the motion, and, once the rollout stands at the goal it drove to, that
 // residual's part no longer growing (the robot is behind it by less and less, or beyond) and
 // how far the stream has shown robots go on from the goals they reach (a goal may be a point of
-// the way, not its end); the spread is it, scaled, with the localisation's jitter in quadrature. The scale is
-// what the stream shows of this predictor's own errors: on each sync, where the rollout from the
-// previous one put the robot at this sync's stamp against where it is, over the raw spread there
-// (its ensemble's too), for the last `calibration_pairs` pairs (enough that the gaps of two
-// packets lost in a row, one pair in twenty at a quarter lost, are among them by the handful).
-// It puts `calibration_coverage` of those errors within 2 spreads, the pairs about as far apart
-// as the time asked for weighing most (a robot's errors do not grow alike at every gap); it is
-// drawn towards all pairs' scale, and that towards 1, while there are fewer than
-// `calibration_prior` pairs, and each is widened by how little its pairs tell of a new error
+// the way, not its end); the spread is it, scaled, with the localisation's jitter in quadrature.
+// The scale is what the stream shows of this predictor's own errors: on each sync, where the
+// rollout from the previous one put the robot at this sync's stamp against where it is, over the
+// raw spread there (its ensemble's too), for the last `calibration_pairs` pairs (enough that the
+// gaps of two packets lost in a row, one pair in twenty at a quarter lost, are among them by the
+// handful). It puts `calibration_coverage` of those errors within 2 spreads, the pairs about as far
+// apart as the time asked for weighing most (a robot's errors do not grow alike at every gap); it
+// is drawn towards all pairs' scale (but not below 1), and that towards 1, while there are fewer
+// than `calibration_prior` pairs, and each is widened by how little its pairs tell of a new error
 // (predictive_widening of their number: a few pairs' largest error covers a new one only about
 // n/(n+1) of the time); longer after a sync than any pair was apart, the spread is not
 // narrowed below the raw one. Pairs the predictor did not roll out itself (learned only, or
@@ -150,12 +152,20 @@ class SpeedProfile {
   // the mean speed between consecutive syncs (their distance over their time apart), over the
   // pairs that drive at both ends; `fallback` until there are min_samples of them.
   double speed_persistence(double cruise, double fallback, const PssParams& p) const;
+  // The same over the pairs whose first sync is held up (stands farther than 0.3 m from its goal:
+  // blocked, or turning towards it): how soon such a robot gets going (a candidate of 1e9 s: it
+  // stays); `fallback` until there are min_samples of them.
+  double hold_persistence(double cruise, double fallback, const PssParams& p) const;
+
+  // How a sync starts: driving, standing at its goal (or without one), or held up.
+  enum class Start { driving, standing, held_up };
 
   // How wrong that speed model is about the distance travelled: the mean of (residual / time
-  // apart)^2 over consecutive pairs whose first sync stands (standing) or drives, m^2/s^2, with
-  // one pair of the default doubt, (cruise / 2)^2, among them (a stream whose standing robot
-  // always stayed has not shown that it never leaves); that doubt until there are min_samples.
-  double travel_residual(bool standing, double cruise, double tau, const PssParams& p) const;
+  // apart)^2 over consecutive pairs whose first sync starts as `start` (one standing at its goal
+  // is expected to stay), m^2/s^2, with one pair of the default doubt, (cruise / 2)^2, among them
+  // (a stream whose standing robot always stayed has not shown that it never leaves); that doubt
+  // until there are min_samples.
+  double travel_residual(Start start, double cruise, double tau, const PssParams& p) const;
 
   // How far from a goal it reached a robot is, over the consecutive pairs whose first sync
   // drives with a goal nearer than the speed model expects it to travel until the second: the
@@ -193,6 +203,10 @@ class SpeedProfile {
   };
   // the distance the speed model expects in dt from speed v0
   static double expected_travel(double v0, double dt, double cruise, double tau);
+  static bool held_up(const Seen& a, const PssParams& p);
+  static Start start_of(const Seen& a, const PssParams& p);
+  // speed_persistence (held: hold_persistence)
+  double persistence(bool held, double cruise, double fallback, const PssParams& p) const;
   std::size_t history_;
   std::deque<Seen> syncs_;  // the most recent syncs
 };
