@@ -373,10 +373,7 @@ double PssPredictor::floor_spread() const {
 double PssPredictor::raw_spread(double h, double scatter) const {
   // per axis: the radial variances halved
   const double gone_on = arrived_ ? beyond_ * cruise_ * std::max(0.0, h - *arrived_) : 0.0;
-  // how far along its route the robot has got is in doubt until the rollout reached the route's
-  // end; after that the robot is behind it (less and less) or has gone on
-  const double along = arrived_ ? std::min(h, *arrived_) : h;
-  return std::sqrt(0.5 * scatter + 0.5 * params_.residual_scale * residual_ * along * along +
+  return std::sqrt(0.5 * scatter + 0.5 * params_.residual_scale * residual_ * h * h +
                    0.5 * gone_on * gone_on);
 }
 

@@ -487,28 +487,6 @@ TEST(PssPredictor, TheSpreadOfARolloutAtItsGoalGrowsAsRobotsGoOnFromTheirs) {
   EXPECT_LT(*p.predict(newest + 26.0).spread / p.spread_scale(20.0), 2.0);
 }
 
-TEST(PssPredictor, TheTravelDoubtOfARolloutEndsAtTheGoalItReached) {
-  const auto world = test::box_room(140.0f, 6.0f);
-  const ValueIterationPlanner planner(*world);
-  PssParams params;
-  params.spread_floor = 0.0;  // the spread over its calibrated factor is then the raw spread
-  PssPredictor p(*world, planner, params);
-  p.enable_spread(true);
-  // a robot that stops at its goals 1 m on, where the speed model would take it 3 m: a travel
-  // residual of metres, and no doubt of its going on
-  for (const auto& m : through_goals(20, false)) p.sync(m);
-  const double newest = p.last_sync().stamp;
-  ASSERT_TRUE(p.predict(newest + 6.0).v < 1e-6);  // the rollout stands at its goal
-  // the raw spread is what it was when the rollout arrived (within 4 s): 1% for the members'
-  // scatter, which settles as the last of them stop within the goal's tolerance
-  const double at_goal = *p.predict(newest + 6.0).spread / p.spread_scale(6.0);
-  const double later = *p.predict(newest + 20.0).spread / p.spread_scale(20.0);
-  EXPECT_GT(at_goal, 0.1);
-  EXPECT_NEAR(later, at_goal, 0.01 * at_goal);
-  // while it drives there, the doubt grows
-  EXPECT_LT(*p.predict(newest + 1.0).spread / p.spread_scale(1.0), 0.7 * at_goal);
-}
-
 TEST(PssPredictor, LeavesAStopAsTheStreamShowsTheRobotLeavingThem) {
   const auto world = test::box_room(12.0f, 12.0f);
   const ValueIterationPlanner planner(*world);

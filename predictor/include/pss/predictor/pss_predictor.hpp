@@ -41,12 +41,12 @@
 // specular reflections (seeded from the sync and the member: deterministic) and perturbed
 // learned parameters gives the spread of the route; what the route cannot know — how far the
 // robot really gets along it, including leaving a stop — is the stream's own residual of the
-// travelled distance between consecutive syncs against the speed model, for syncs that stand
-// and that drive apart. Together they give the raw 1-sigma radius sqrt(ensemble variance + that
-// residual) of the motion, and, once the rollout stands at the goal it drove to, that
-// residual's part no longer growing (the robot is behind it by less and less, or beyond) and
-// how far the stream has shown robots go on from the goals they reach (a goal may be a point of
-// the way, not its end); the spread is it, scaled, with the localisation's jitter in quadrature.
+// travelled distance between consecutive syncs against the speed model, for syncs that stand at
+// their goal, that are held up and that drive apart. Together they give the raw 1-sigma radius
+// sqrt(ensemble variance + that residual) of the motion, and, once the rollout stands at the goal
+// it drove to, how far the stream has shown robots go on from the goals they reach (a goal may be
+// a point of the way, not its end); the spread is it, scaled, with the localisation's jitter in
+// quadrature.
 // The scale is what the stream shows of this predictor's own errors: on each sync, where the
 // rollout from the previous one put the robot at this sync's stamp against where it is, over the
 // raw spread there (its ensemble's too), for the last `calibration_pairs` pairs (enough that the
