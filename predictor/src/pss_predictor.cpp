@@ -114,8 +114,24 @@ double SpeedProfile::expected_travel(double v0, double dt, double cruise, double
   return cruise * dt - (v0 - cruise) * tau * std::expm1(-dt / tau);
 }
 
-bool SpeedProfile::held_up(const Seen& a, const PssParams& p) {
-  return a.v < p.driving_speed && std::isfinite(a.to_goal) && a.to_goal > kJitterMost;
+SpeedProfile::Start SpeedProfile::start_of(double v, double to_goal, const PssParams& p) {
+  if (v >= p.driving_speed) return Start::driving;
+  return std::isfinite(to_goal) && to_goal > kJitterMost ? Start::held_up : Start::standing;
+}
+
+SpeedProfile::Start SpeedProfile::start_of(const SyncMessage& m, const PssParams& p) {
+  const double to_goal = m.goal ? std::hypot(m.goal->x() - m.pose.x, m.goal->y() - m.pose.y)
+                                : std::numeric_limits<double>::infinity();
+  return start_of(std::abs(m.v), to_goal, p);
+}
+
+SpeedProfile::Start SpeedProfile::start_of(const Seen& a, const PssParams& p) {
+  return start_of(a.v, a.to_goal, p);
+}
+
+double SpeedProfile::held_travel(const Seen& a, double dt, double cruise, double tau) {
+  // the rollout stops at the goal
+  return std::min(expected_travel(a.v, dt, cruise, tau), a.to_goal);
 }
 
 double SpeedProfile::persistence(bool held, double cruise, double fallback,
@@ -124,7 +140,8 @@ double SpeedProfile::persistence(bool held, double cruise, double fallback,
   const auto counts = [&](const Seen& a, const Seen& b) {
     const double dt = b.stamp - a.stamp;
     if (!(dt > 0.0) || dt > kPersistenceGap) return false;
-    return held ? held_up(a, p) : a.v >= p.driving_speed && b.v >= p.driving_speed;
+    return held ? start_of(a, p) == Start::held_up
+                : a.v >= p.driving_speed && b.v >= p.driving_speed;
   };
   std::size_t pairs = 0;
   for (std::size_t i = 1; i < syncs_.size(); ++i) pairs += counts(syncs_[i - 1], syncs_[i]);
@@ -138,8 +155,9 @@ double SpeedProfile::persistence(bool held, double cruise, double fallback,
       const Seen& b = syncs_[i];
       if (!counts(a, b)) continue;
       const double dt = b.stamp - a.stamp;
-      const double r =
-          (std::hypot(b.x - a.x, b.y - a.y) - expected_travel(a.v, dt, cruise, tau)) / dt;
+      const double expected =
+          held ? held_travel(a, dt, cruise, tau) : expected_travel(a.v, dt, cruise, tau);
+      const double r = (std::hypot(b.x - a.x, b.y - a.y) - expected) / dt;
       error += r * r;
     }
     if (error < best_error) {
@@ -158,11 +176,6 @@ double SpeedProfile::hold_persistence(double cruise, double fallback, const PssP
   return persistence(true, cruise, fallback, p);
 }
 
-SpeedProfile::Start SpeedProfile::start_of(const Seen& a, const PssParams& p) {
-  if (a.v >= p.driving_speed) return Start::driving;
-  return held_up(a, p) ? Start::held_up : Start::standing;
-}
-
 double SpeedProfile::travel_residual(Start start, double cruise, double tau,
                                      const PssParams& p) const {
   double sum = 0.0;
@@ -173,7 +186,9 @@ double SpeedProfile::travel_residual(Start start, double cruise, double tau,
     const double dt = b.stamp - a.stamp;
     if (start_of(a, p) != start || !(dt > 0.0) || dt > kPersistenceGap) continue;
     // a robot standing at its goal (or without one) is expected to stay
-    const double expected = start == Start::standing ? 0.0 : expected_travel(a.v, dt, cruise, tau);
+    const double expected = start == Start::standing  ? 0.0
+                            : start == Start::held_up ? held_travel(a, dt, cruise, tau)
+                                                      : expected_travel(a.v, dt, cruise, tau);
     const double r = (std::hypot(b.x - a.x, b.y - a.y) - expected) / dt;
     sum += r * r;
     ++n;
@@ -509,6 +524,7 @@ double PssPredictor::choose_lookahead(double stamp) const {
 }
 
 double predictive_widening(double n, double p) {
+  if (!(p > 0.0 && p < 1.0)) return 1.0;
   n = std::max(n, 1.0);
   const double known = -std::log1p(-p);  // -ln(1 - p)
   return std::sqrt(n * std::expm1(known / n) / known);
@@ -666,13 +682,10 @@ void PssPredictor::begin(const SyncMessage& m) {
   }
   // standing away from its goal (held up, or turning towards it): it gets going as the stream
   // has shown held-up robots getting going
-  using Start = SpeedProfile::Start;
-  Start start = std::abs(m.v) >= params_.driving_speed ? Start::driving : Start::standing;
-  if (start == Start::standing && goal_ && drives_to_goal_) {
-    start = Start::held_up;
-    if (params_.speed_time <= 0.0)
-      speed_time_ = profile_.hold_persistence(cruise_, speed_time_, params_);
-  }
+  // (classified as the profile classifies the syncs it learns from)
+  const SpeedProfile::Start start = SpeedProfile::start_of(m, params_);
+  if (start == SpeedProfile::Start::held_up && params_.speed_time <= 0.0)
+    speed_time_ = profile_.hold_persistence(cruise_, speed_time_, params_);
   residual_ = profile_.travel_residual(start, cruise_, speed_time_, params_);
   // no goal: keep the sync's heading at the sync's speed
   if (!goal_) {

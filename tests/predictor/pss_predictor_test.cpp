@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
@@ -354,7 +355,7 @@ TEST(SpeedProfile, LearnsHowSoonAHeldUpRobotGetsGoing) {
   EXPECT_DOUBLE_EQ(stuck.speed_persistence(0.5, 4.0, params), 4.0);
   // a robot that stayed where the model said: no residual but the default doubt as one pair
   EXPECT_NEAR(stuck.travel_residual(SpeedProfile::Start::held_up, 0.5, 1e9, params),
-              0.25 * 0.25 / 8.0, 1e-12);  // the model's travel in 6 s at tau = 1e9 s: 5e-9 m
+              0.25 * 0.25 / 8.0, 1e-12);  // the model's travel in 6 s at tau = 1e9 s: 9e-9 m
 }
 
 TEST(PssPredictor, AHeldUpRobotStaysWhereTheStreamShowsHeldUpRobotsStaying) {
@@ -627,6 +628,31 @@ TEST(PredictiveWidening, BoundsFromFewErrorsCoverNewOnesAsOftenAsAsked) {
   EXPECT_NEAR(predictive_widening(3, 0.94), 1.287, 1e-3);
   EXPECT_NEAR(predictive_widening(1e6, 0.94), 1.0, 1e-5);
   EXPECT_DOUBLE_EQ(predictive_widening(0.2, 0.94), predictive_widening(1.0, 0.94));
+  EXPECT_EQ(predictive_widening(3, 1.0), 1.0);  // no level to widen for
+  EXPECT_EQ(predictive_widening(3, 0.0), 1.0);
+}
+
+// The same for the bound the calibration takes: the ceil(p n)-th smallest of the n errors.
+double quantile_coverage(int n, double p, double widen, int trials) {
+  Rng rng(43);
+  int within = 0;
+  std::vector<double> errors(static_cast<std::size_t>(n));
+  for (int t = 0; t < trials; ++t) {
+    for (double& e : errors) e = std::hypot(rng.normal(), rng.normal());
+    std::sort(errors.begin(), errors.end());
+    const double bound = errors[static_cast<std::size_t>(std::ceil(p * n)) - 1] * widen;
+    within += std::hypot(rng.normal(), rng.normal()) <= bound;
+  }
+  return static_cast<double>(within) / trials;
+}
+
+TEST(PredictiveWidening, WidensASampleQuantileOfFewErrorsTowardsItsLevel) {
+  // a sample quantile scatters more than the mean square: widened, it still falls short of 0.94
+  // (0.006: three standard errors of 40000 seeded trials at 0.75, four at 0.92)
+  EXPECT_NEAR(quantile_coverage(3, 0.94, 1.0, 40000), 0.75, 0.006);  // the largest of 3: 3/4
+  EXPECT_NEAR(quantile_coverage(3, 0.94, predictive_widening(3, 0.94), 40000), 0.868, 0.006);
+  EXPECT_NEAR(quantile_coverage(8, 0.94, 1.0, 40000), 0.889, 0.006);  // the largest of 8: 8/9
+  EXPECT_NEAR(quantile_coverage(8, 0.94, predictive_widening(8, 0.94), 40000), 0.922, 0.006);
 }
 
 TEST(PssPredictor, WhereFewPairsWereAsFarApartTheSpreadIsDrawnTowardsTheRawOne) {
@@ -648,7 +674,7 @@ TEST(PssPredictor, WhereFewPairsWereAsFarApartTheSpreadIsDrawnTowardsTheRawOne) 
   for (const auto& m : stream) p.sync(m);
   ASSERT_EQ(p.calibration().size(), 22u);
   // 6 s after a sync, 20 pairs (more than the prior's 8) say so
-  EXPECT_LT(p.spread_scale(6.0), 0.011);  // 0.01, widened for 20 pairs by 3%
+  EXPECT_LT(p.spread_scale(6.0), 0.011);  // the least factor (the widening of 0 is 0)
   // 12 s after, two pairs (and the 6 s pairs, weighing exp(-0.5 (ln 2 / 0.25)^2) = 0.02 each)
   // count for about a third of the prior: the rest is the raw spread's 1, not the 6 s pairs' 0.01
   EXPECT_GT(p.spread_scale(12.0), 0.1);

@@ -55,11 +55,12 @@
 // apart as the time asked for weighing most (a robot's errors do not grow alike at every gap); it
 // is drawn towards all pairs' scale (but not below 1), and that towards 1, while there are fewer
 // than `calibration_prior` pairs, and each is widened by how little its pairs tell of a new error
-// (predictive_widening of their number: a few pairs' largest error covers a new one only about
-// n/(n+1) of the time); longer after a sync than any pair was apart, the spread is not
-// narrowed below the raw one. Pairs the predictor did not roll out itself (learned only, or
-// before the spread was asked for) are replayed from the learning window when the spread is next
-// needed, so that the scale, too, is the same however the syncs arrived.
+// (predictive_widening of their number: a sample quantile of a few errors covers a new one less
+// often than its level, the largest of n only about n/(n+1) of the time); longer after a sync than
+// any pair was apart, the spread is not narrowed below the raw one. Pairs the predictor did not
+// roll out itself (learned only, or before the spread was asked for) are replayed from the learning
+// window when the spread is next needed, so that the scale, too, is the same however the syncs
+// arrived.
 //
 // The rollout is on a fixed grid of steps from the sync (RolloutPredictor): forward queries
 // continue it, an earlier query restarts it, and the same syncs and time give the same state.
@@ -126,12 +127,14 @@ struct PssParams {
   double calibration_width = 0.25;     // of ln(gap): the pairs of gaps like the one asked for
 };
 
-// How much wider than the p-quantile of n samples of an error a bound must be to hold a new
-// error as often, p: for 2-D Gaussian errors whose scale is estimated from n of them, the ratio
-// of a new one's square to that estimate is F(2, 2n)-distributed, whose p-quantile is
-// n ((1 - p)^(-1/n) - 1) where the known scale's is -ln(1 - p); the widening is the square root of
-// their ratio (at p = 0.94: 1.29 for 3 samples, 1.10 for 8, 1.01 for 72, 1 for many). n below 1
-// counts as 1.
+// How much wider than an estimate from n samples of an error a bound must be to hold a new error
+// as often, p: for 2-D Gaussian errors whose scale is estimated from the mean square of n of
+// them, the ratio of a new one's square to that estimate is F(2, 2n)-distributed, whose
+// p-quantile is n ((1 - p)^(-1/n) - 1) where the known scale's is -ln(1 - p); the widening is the
+// square root of their ratio (at p = 0.94: 1.29 for 3 samples, 1.10 for 8, 1.01 for 72, 1 for
+// many). The calibration applies it to sample quantiles, which scatter more than the mean square
+// does: for Gaussian errors a widened 94% quantile of 3 samples covers a new error about 87% of
+// the time (75% unwidened), of 8 about 92% (89%). n below 1 counts as 1; p outside (0, 1) gives 1.
 double predictive_widening(double n, double p);
 
 // What the sync stream tells about how the robot really drives.
@@ -153,12 +156,15 @@ class SpeedProfile {
   // pairs that drive at both ends; `fallback` until there are min_samples of them.
   double speed_persistence(double cruise, double fallback, const PssParams& p) const;
   // The same over the pairs whose first sync is held up (stands farther than 0.3 m from its goal:
-  // blocked, or turning towards it): how soon such a robot gets going (a candidate of 1e9 s: it
-  // stays); `fallback` until there are min_samples of them.
+  // blocked, or turning towards it), the model's travel no farther than the goal: how soon such a
+  // robot gets going (a candidate of 1e9 s: it stays); `fallback` until there are min_samples of
+  // them.
   double hold_persistence(double cruise, double fallback, const PssParams& p) const;
 
-  // How a sync starts: driving, standing at its goal (or without one), or held up.
+  // How a sync starts: driving, standing at its goal (or without one), or held up (standing
+  // farther than 0.3 m from its goal).
   enum class Start { driving, standing, held_up };
+  static Start start_of(const SyncMessage& m, const PssParams& p);
 
   // How wrong that speed model is about the distance travelled: the mean of (residual / time
   // apart)^2 over consecutive pairs whose first sync starts as `start` (one standing at its goal
@@ -203,8 +209,10 @@ class SpeedProfile {
   };
   // the distance the speed model expects in dt from speed v0
   static double expected_travel(double v0, double dt, double cruise, double tau);
-  static bool held_up(const Seen& a, const PssParams& p);
+  static Start start_of(double v, double to_goal, const PssParams& p);
   static Start start_of(const Seen& a, const PssParams& p);
+  // expected_travel from a held-up sync, no farther than its goal
+  static double held_travel(const Seen& a, double dt, double cruise, double tau);
   // speed_persistence (held: hold_persistence)
   double persistence(bool held, double cruise, double fallback, const PssParams& p) const;
   std::size_t history_;
@@ -234,6 +242,7 @@ class PssPredictor : public RolloutPredictor {
   // the limits the rollout drives with: the data sheet's, widened where the stream shows more
   const DwaLimits& dwa_limits() const { return dwa_limits_; }
   double cruise_speed() const { return cruise_; }
+  // the speed persistence of the rollout from the newest sync (the held-up one for a held-up sync)
   double speed_persistence() const { return speed_time_; }
   // what the spread's calibration has learned: the pairs of syncs (oldest first), each its time
   // apart and the rollout's error there over the raw spread, and the factor on the raw spread
