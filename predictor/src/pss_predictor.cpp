@@ -23,6 +23,12 @@ double percentile(std::vector<double> values, double p) {
   return values[k];
 }
 
+// m from the sync's goal (infinite without one)
+double distance_to_goal(const SyncMessage& m) {
+  return m.goal ? std::hypot(m.goal->x() - m.pose.x, m.goal->y() - m.pose.y)
+                : std::numeric_limits<double>::infinity();
+}
+
 // a reproducible seed from what identifies a sync, and the ensemble member
 std::uint64_t seed_of(const SyncMessage& m, std::uint64_t member) {
   return std::bit_cast<std::uint64_t>(m.stamp) ^ (m.seq.value_or(0) * 0x9e3779b97f4a7c15ULL) ^
@@ -66,10 +72,8 @@ constexpr double kGoalInSight = 0.1;  // m
 }  // namespace
 
 void SpeedProfile::add(const SyncMessage& m) {
-  const double to_goal = m.goal ? std::hypot(m.goal->x() - m.pose.x, m.goal->y() - m.pose.y)
-                                : std::numeric_limits<double>::infinity();
   syncs_.push_back({m.stamp, m.pose.x, m.pose.y, std::abs(m.v), std::abs(m.omega), m.pose.theta,
-                    m.omega, to_goal, m.goal ? m.goal->x() : m.pose.x,
+                    m.omega, distance_to_goal(m), m.goal ? m.goal->x() : m.pose.x,
                     m.goal ? m.goal->y() : m.pose.y});
   if (syncs_.size() > history_) syncs_.pop_front();
 }
@@ -120,9 +124,7 @@ SpeedProfile::Start SpeedProfile::start_of(double v, double to_goal, const PssPa
 }
 
 SpeedProfile::Start SpeedProfile::start_of(const SyncMessage& m, const PssParams& p) {
-  const double to_goal = m.goal ? std::hypot(m.goal->x() - m.pose.x, m.goal->y() - m.pose.y)
-                                : std::numeric_limits<double>::infinity();
-  return start_of(std::abs(m.v), to_goal, p);
+  return start_of(std::abs(m.v), distance_to_goal(m), p);
 }
 
 SpeedProfile::Start SpeedProfile::start_of(const Seen& a, const PssParams& p) {
@@ -681,8 +683,8 @@ void PssPredictor::begin(const SyncMessage& m) {
     if (departure_) departure_heading_ = m.pose.theta + m.omega * departure_->turn;
   }
   // standing away from its goal (held up, or turning towards it): it gets going as the stream
-  // has shown held-up robots getting going
-  // (classified as the profile classifies the syncs it learns from)
+  // has shown held-up robots getting going (classified as the profile classifies the syncs it
+  // learns from)
   const SpeedProfile::Start start = SpeedProfile::start_of(m, params_);
   if (start == SpeedProfile::Start::held_up && params_.speed_time <= 0.0)
     speed_time_ = profile_.hold_persistence(cruise_, speed_time_, params_);

@@ -8,7 +8,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "pss/predictor/extrapolation.hpp"
 #include "pss/predictor/planner.hpp"
@@ -603,18 +605,28 @@ TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
   EXPECT_LT(spreads[0] / spreads[1], 6.5);
 }
 
-// The share of `trials` new 2-D Gaussian errors within the bound that the p-quantile of a
-// Rayleigh distribution gives at the scale estimated from n errors before them, widened by `widen`.
-double predictive_coverage(int n, double p, double widen, int trials) {
-  Rng rng(41);
+// The share of `trials` new 2-D Gaussian errors within the bound `bound` gives from the n errors
+// before them (seeded).
+double new_error_coverage(int n, int trials, std::uint64_t seed,
+                          const std::function<double(std::vector<double>&)>& bound) {
+  Rng rng(seed);
   int within = 0;
+  std::vector<double> errors(static_cast<std::size_t>(n));
   for (int t = 0; t < trials; ++t) {
-    double squares = 0.0;
-    for (int i = 0; i < n; ++i) squares += std::pow(rng.normal(), 2) + std::pow(rng.normal(), 2);
-    const double bound = std::sqrt(squares / n * -std::log1p(-p)) * widen;
-    within += std::hypot(rng.normal(), rng.normal()) <= bound;
+    for (double& e : errors) e = std::hypot(rng.normal(), rng.normal());
+    within += std::hypot(rng.normal(), rng.normal()) <= bound(errors);
   }
   return static_cast<double>(within) / trials;
+}
+
+// The p-quantile of a Rayleigh distribution at the scale estimated from the errors' mean square,
+// widened by `widen`.
+double predictive_coverage(int n, double p, double widen, int trials) {
+  return new_error_coverage(n, trials, 41, [&](std::vector<double>& errors) {
+    double squares = 0.0;
+    for (double e : errors) squares += e * e;
+    return std::sqrt(squares / n * -std::log1p(-p)) * widen;
+  });
 }
 
 TEST(PredictiveWidening, BoundsFromFewErrorsCoverNewOnesAsOftenAsAsked) {
@@ -634,16 +646,10 @@ TEST(PredictiveWidening, BoundsFromFewErrorsCoverNewOnesAsOftenAsAsked) {
 
 // The same for the bound the calibration takes: the ceil(p n)-th smallest of the n errors.
 double quantile_coverage(int n, double p, double widen, int trials) {
-  Rng rng(43);
-  int within = 0;
-  std::vector<double> errors(static_cast<std::size_t>(n));
-  for (int t = 0; t < trials; ++t) {
-    for (double& e : errors) e = std::hypot(rng.normal(), rng.normal());
+  return new_error_coverage(n, trials, 43, [&](std::vector<double>& errors) {
     std::sort(errors.begin(), errors.end());
-    const double bound = errors[static_cast<std::size_t>(std::ceil(p * n)) - 1] * widen;
-    within += std::hypot(rng.normal(), rng.normal()) <= bound;
-  }
-  return static_cast<double>(within) / trials;
+    return errors[static_cast<std::size_t>(std::ceil(p * n)) - 1] * widen;
+  });
 }
 
 TEST(PredictiveWidening, WidensASampleQuantileOfFewErrorsTowardsItsLevel) {
