@@ -6,13 +6,8 @@
 # planner pursuit, PSS with its spread. Writes everything under OUT (default out/results) and
 # copies the tables and plots into docs/. Takes about 4 minutes on 2 idle cores.
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+source "$(dirname "${BASH_SOURCE[0]}")/results_common.sh"
 out=${1:-$root/out/results}
-pss=${PSS_BINARY:-$root/build/server/pss}
-carmen=${PSS_SHARED_DIR:-$root/../shared}/data/carmen
-python=/usr/bin/python3
-[[ -x $python ]] || python=python3
-[[ -x $pss ]] || "$root/scripts/build.sh"
 mkdir -p "$out"
 predictors=(--predictors pss,extrapolation,pursuit --spread)
 

@@ -567,6 +567,15 @@ double PssPredictor::spread_scale(double h) const {
     sum += w;
     sum2 += w * w;
   }
+  // between the gaps of its pairs (h among them), each pair's factor is carried to h along the
+  // trend from the shorter ones to the longer (the ratio of their weighted medians): the quantile
+  // of a mixture of two gaps' factors is wider than either's where they differ
+  const double slope = factor_trend(h);
+  if (slope != 0.0) {
+    std::size_t i = 0;
+    for (const CalibrationPair& c : calibration_)
+      weighted[i++].first *= std::exp(slope * std::log(std::max(h, 1e-3) / c.gap));
+  }
   std::sort(weighted.begin(), weighted.end());
   double below = 0.0, q = weighted.back().first;
   for (const auto& [error, w] : weighted) {
@@ -591,6 +600,50 @@ double PssPredictor::spread_scale(double h) const {
   if (h <= longest) return scale;
   const double b = std::exp(-0.5 * std::pow(std::log(h / longest) / width, 2));
   return std::exp(b * std::log(scale) + (1.0 - b) * std::log(std::max(scale, 1.0)));
+}
+
+double PssPredictor::factor_trend(double h) const {
+  // the pairs shorter than h and those longer, each weighted as in spread_scale
+  const double width = params_.calibration_width;
+  const double x0 = std::log(std::max(h, 1e-3));
+  struct Side {
+    std::vector<std::pair<double, double>> pairs;  // factor, weight
+    double x = 0.0, weight = 0.0, weight2 = 0.0;   // weighted mean ln(gap), sum of w and w^2
+  } shorter, longer;
+  for (const CalibrationPair& c : calibration_) {
+    const double x = std::log(c.gap) - x0;
+    if (x == 0.0) continue;
+    const double w = std::exp(-0.5 * std::pow(x / width, 2));
+    Side& side = x < 0.0 ? shorter : longer;
+    side.pairs.emplace_back(c.error, w);
+    side.x += w * x;
+    side.weight += w;
+    side.weight2 += w * w;
+  }
+  // only between two gaps a kernel's width apart or more (not the jitter of one gap's pairs),
+  // and while each side has the pairs a statistic needs
+  const auto enough = [&](const Side& side) {
+    return side.pairs.size() >= params_.min_samples && side.weight > 0.0;
+  };
+  if (!enough(shorter) || !enough(longer)) return 0.0;
+  shorter.x /= shorter.weight;
+  longer.x /= longer.weight;
+  if (longer.x - shorter.x < width) return 0.0;
+  const auto median = [](Side& side) {
+    std::sort(side.pairs.begin(), side.pairs.end());
+    double below = 0.0;
+    for (const auto& [factor, w] : side.pairs) {
+      below += w;
+      if (below >= 0.5 * side.weight) return factor;
+    }
+    return side.pairs.back().first;
+  };
+  const double a = median(shorter), b = median(longer);
+  if (!(a > 0.0) || !(b > 0.0)) return 0.0;
+  // in full once the side with fewer (effective) pairs has the prior's
+  const double n = std::min(shorter.weight * shorter.weight / shorter.weight2,
+                            longer.weight * longer.weight / longer.weight2);
+  return std::min(1.0, n / params_.calibration_prior) * std::log(b / a) / (longer.x - shorter.x);
 }
 
 void PssPredictor::build_ensemble() {

@@ -686,6 +686,44 @@ TEST(PssPredictor, WhereFewPairsWereAsFarApartTheSpreadIsDrawnTowardsTheRawOne) 
   EXPECT_GT(p.spread_scale(12.0), 0.1);
 }
 
+TEST(PssPredictor, BetweenTwoGapsTheCalibrationFollowsTheTrendOfTheirFactors) {
+  const auto world = test::box_room(8.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  PssPredictor p(*world, planner);
+  // 48 pairs 6 s apart whose factors run evenly from 0.5 to 1.5, and 48 pairs 12 s apart whose
+  // factors are twice those
+  PssPredictor::CalibrationState state;
+  for (int i = 0; i < 48; ++i) {
+    const double f = 0.5 + static_cast<double>(i) / 47.0;
+    state.pairs.push_back({6.0, f});
+    state.pairs.push_back({12.0, 2.0 * f});
+  }
+  p.restore_calibration(state);
+  const double middle = std::sqrt(6.0 * 12.0);
+  // the factor doubles from 6 s to 12 s: d ln(factor) / d ln(gap) = ln 2 / ln 2 (the two sides'
+  // medians are the same rank of each; 1e-12: rounding of the logarithms)
+  EXPECT_NEAR(p.factor_trend(middle), 1.0, 1e-12);
+  // halfway in ln(gap) the factor is halfway between the two gaps' in ln (3%: the widening for
+  // the effective number of pairs, 96 there against 49 at either gap, differs by 1%), where the
+  // quantile of their mix would be near the larger gap's (0.94 of the mix: 0.88 of the 12 s
+  // pairs, all of the 6 s ones, 2.76 before the widening against 2.04)
+  const double between = std::sqrt(p.spread_scale(6.0) * p.spread_scale(12.0));
+  EXPECT_NEAR(p.spread_scale(middle), between, 0.03 * between);
+  // no trend at the gaps themselves, beyond them, or between one gap's jittered pairs
+  EXPECT_EQ(p.factor_trend(6.0), 0.0);
+  EXPECT_EQ(p.factor_trend(12.0), 0.0);
+  EXPECT_EQ(p.factor_trend(4.0), 0.0);
+  EXPECT_EQ(p.factor_trend(20.0), 0.0);
+  PssPredictor jittered(*world, planner);
+  PssPredictor::CalibrationState close;
+  for (int i = 0; i < 48; ++i) {
+    close.pairs.push_back({5.9, 1.0});
+    close.pairs.push_back({6.1, 2.0});
+  }
+  jittered.restore_calibration(close);
+  EXPECT_EQ(jittered.factor_trend(6.0), 0.0);
+}
+
 TEST(PssPredictor, TheSpreadIsTheSameWhenAskedForLateOrAfterCatchingUp) {
   const auto world = test::box_room(8.0f, 4.0f);
   const ValueIterationPlanner planner(*world);

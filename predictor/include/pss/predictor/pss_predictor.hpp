@@ -52,7 +52,11 @@
 // raw spread there (its ensemble's too), for the last `calibration_pairs` pairs (enough that the
 // gaps of two packets lost in a row, one pair in twenty at a quarter lost, are among them by the
 // handful). It puts `calibration_coverage` of those errors within 2 spreads, the pairs about as far
-// apart as the time asked for weighing most (a robot's errors do not grow alike at every gap); it
+// apart as the time asked for weighing most (a robot's errors do not grow alike at every gap),
+// each pair's factor first carried to that time along the trend from the shorter pairs' typical
+// factor to the longer ones' where the time lies between their gaps (a quantile of a mix of two
+// gaps' factors is wider than the one between them: acapulco was over-covered halfway between its
+// 6 s and 12 s pairs, edmonton between its 12 s and 18 s ones); it
 // is drawn towards all pairs' scale (but not below 1), and that towards 1, while there are fewer
 // than `calibration_prior` pairs, and each is widened by how little its pairs tell of a new error
 // (predictive_widening of their number: a sample quantile of a few errors covers a new one less
@@ -261,6 +265,12 @@ class PssPredictor : public RolloutPredictor {
   double lookahead() const { return lookahead_; }
   const std::deque<CalibrationPair>& calibration() const { return calibration_; }
   double spread_scale(double h) const;
+  // d ln(factor) / d ln(gap) about h: of the calibration's pairs shorter and longer than h
+  // (weighted as spread_scale weighs them), the ratio of their factors' weighted medians over
+  // the distance of their mean ln(gap)s; 0 unless h lies between two gaps at least the kernel's
+  // width apart (not within the jitter of one gap), each side with min_samples pairs; drawn
+  // towards 0 while the side with fewer has fewer (effective) pairs than the calibration's prior
+  double factor_trend(double h) const;
   // The calibration and the look-ahead's pairs, to hand to a predictor rebuilt from the same
   // stream (an evicted robot's): it then rolls out only the pairs after `to` and
   // `lookahead_to`, which it would otherwise roll out all of again.
