@@ -6,16 +6,17 @@
 # planner pursuit, PSS with its spread. Writes everything under OUT (default out/results) and
 # copies the tables and plots into docs/. Takes about 4 minutes on 2 idle cores.
 set -euo pipefail
+# shellcheck source=scripts/results_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/results_common.sh"
 out=${1:-$root/out/results}
 mkdir -p "$out"
-predictors=(--predictors pss,extrapolation,pursuit --spread)
+predictors=(--predictors "pss,extrapolation,pursuit" --spread)
 
 tables=()
 for log in "$carmen"/*-corrected.log.gz; do
   name=$(basename "$log" -corrected.log.gz)
   echo "== $name" >&2
-  rm -rf "$out/$name"
+  rm -rf "${out:?}/$name"
   "$pss" import carmen "$log" --out "$out/$name" --runs 6 --period 6 --loss 0.25 --seed 1 --ahead 8 >/dev/null
   "$pss" evaluate --world "$out/$name/map.yaml" --runs "$out/$name" "${predictors[@]}" >/dev/null
   tables+=("$name=$out/$name")

@@ -1,3 +1,4 @@
+# shellcheck shell=bash disable=SC2034  # (the variables are for the scripts that source it)
 # Sourced by scripts/reproduce_results.sh and scripts/reproduce_periods.sh: the project root, the
 # pss binary (PSS_BINARY, or the build's, built if missing), the CARMEN logs (PSS_SHARED_DIR, or
 # ../shared) and the Python that summarises the results.

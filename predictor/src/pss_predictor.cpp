@@ -547,41 +547,90 @@ void PssPredictor::update_pooled_scale() {
   pooled_scale_ = std::exp(std::min(1.0, n / params_.calibration_prior) * std::log(k));
 }
 
-double PssPredictor::spread_scale(double h) const {
-  if (calibration_.empty()) return pooled_scale_;
-  // the pairs weighted by how alike their gaps are to h (in ln(gap)); where all are far from
-  // h, the nearest ones count
-  double longest = 0.0;
-  for (const CalibrationPair& c : calibration_) longest = std::max(longest, c.gap);
+std::vector<PssPredictor::WeighedPair> PssPredictor::weigh_calibration(double h) const {
+  // by how alike their gaps are to h (in ln(gap)); where all are far from h, the nearest count
   const double width = params_.calibration_width;
-  std::vector<std::pair<double, double>> weighted;  // error, then its weight
+  const double ln_h = std::log(std::max(h, 1e-3));
+  std::vector<WeighedPair> pairs;
   double least = std::numeric_limits<double>::infinity();
   for (const CalibrationPair& c : calibration_) {
-    const double d2 = std::pow(std::log(std::max(h, 1e-3) / c.gap) / width, 2);
-    weighted.emplace_back(c.error, d2);  // the squared distance until all are known
-    least = std::min(least, d2);
+    if (!(c.gap > 0.0)) continue;  // (a restored calibration is not checked)
+    const double x = std::log(c.gap) - ln_h;
+    pairs.push_back({x, std::pow(x / width, 2), c.error});  // the squared distance until all known
+    least = std::min(least, pairs.back().w);
   }
-  double sum = 0.0, sum2 = 0.0;
-  for (auto& [error, w] : weighted) {
-    w = std::exp(-0.5 * (w - least));
-    sum += w;
-    sum2 += w * w;
+  for (WeighedPair& q : pairs) q.w = std::exp(-0.5 * (q.w - least));
+  return pairs;
+}
+
+double PssPredictor::factor_trend(double h) const {
+  return trend_of(weigh_calibration(h));
+}
+
+double PssPredictor::trend_of(const std::vector<WeighedPair>& pairs) const {
+  // the pairs shorter than h and those longer: of each, the weighted medians of the factor and
+  // of ln(gap / h), and its effective number of pairs
+  struct Side {
+    std::vector<WeighedPair> pairs;
+    double weight = 0.0, weight2 = 0.0;
+  } shorter, longer;
+  for (const WeighedPair& q : pairs) {
+    if (q.x == 0.0) continue;
+    Side& side = q.x < 0.0 ? shorter : longer;
+    side.pairs.push_back(q);
+    side.weight += q.w;
+    side.weight2 += q.w * q.w;
   }
-  // between the gaps of its pairs (h among them), each pair's factor is carried to h along the
-  // trend from the shorter ones to the longer (the ratio of their weighted medians): the quantile
-  // of a mixture of two gaps' factors is wider than either's where they differ
-  const double slope = factor_trend(h);
-  if (slope != 0.0) {
-    std::size_t i = 0;
-    for (const CalibrationPair& c : calibration_)
-      weighted[i++].first *= std::exp(slope * std::log(std::max(h, 1e-3) / c.gap));
+  if (shorter.pairs.size() < params_.min_samples || longer.pairs.size() < params_.min_samples)
+    return 0.0;
+  const auto median = [](Side& side, auto of) {
+    std::sort(side.pairs.begin(), side.pairs.end(),
+              [&](const WeighedPair& a, const WeighedPair& b) { return of(a) < of(b); });
+    double below = 0.0;
+    for (const WeighedPair& q : side.pairs) {
+      below += q.w;
+      if (below >= 0.5 * side.weight) return of(q);
+    }
+    return of(side.pairs.back());
+  };
+  const auto factor = [](const WeighedPair& q) { return q.factor; };
+  const auto x = [](const WeighedPair& q) { return q.x; };
+  const double distance = median(longer, x) - median(shorter, x);
+  const double a = median(shorter, factor), b = median(longer, factor);
+  // only between two gaps a kernel's width apart or more (not within the jitter of one gap's
+  // pairs), and where both sides' typical factor tells one
+  if (!(distance >= params_.calibration_width) || !(a > 0.0) || !(b > 0.0)) return 0.0;
+  // in full once the side with fewer (effective) pairs has the prior's; and within [-2, 2]: a
+  // steeper one, between gaps a kernel's width apart or more, is the scatter of a handful of long
+  // pairs (within 1 edmonton's spreads stayed too wide at 16-18 s, unbounded aces' largest grew
+  // from 6 m to 17 m)
+  const double n = std::min(shorter.weight * shorter.weight / shorter.weight2,
+                            longer.weight * longer.weight / longer.weight2);
+  return std::clamp(std::min(1.0, n / params_.calibration_prior) * std::log(b / a) / distance, -2.0,
+                    2.0);
+}
+
+double PssPredictor::spread_scale(double h) const {
+  const std::vector<WeighedPair> pairs = weigh_calibration(h);
+  if (pairs.empty()) return pooled_scale_;
+  // between the gaps of its pairs, each pair's factor carried to h along the trend between the
+  // shorter and the longer pairs' typical factors: the quantile of a mix of two gaps' factors is
+  // wider than the quantile at a gap between them where the two differ
+  const double slope = trend_of(pairs);
+  std::vector<std::pair<double, double>> weighted;  // factor, then its weight
+  double sum = 0.0, sum2 = 0.0, longest = -std::numeric_limits<double>::infinity();  // ln(gap/h)
+  for (const WeighedPair& q : pairs) {
+    weighted.emplace_back(q.factor * std::exp(-slope * q.x), q.w);
+    sum += q.w;
+    sum2 += q.w * q.w;
+    longest = std::max(longest, q.x);
   }
   std::sort(weighted.begin(), weighted.end());
   double below = 0.0, q = weighted.back().first;
-  for (const auto& [error, w] : weighted) {
+  for (const auto& [factor, w] : weighted) {
     below += w;
     if (below >= params_.calibration_coverage * sum) {
-      q = error;
+      q = factor;
       break;
     }
   }
@@ -597,53 +646,9 @@ double PssPredictor::spread_scale(double h) const {
       std::exp(a * std::log(k) + (1.0 - a) * std::log(std::max(pooled_scale_, 1.0)));
   // longer after a sync than any pair was apart, errors may grow faster than the pairs showed:
   // no narrower than the raw spread there
-  if (h <= longest) return scale;
-  const double b = std::exp(-0.5 * std::pow(std::log(h / longest) / width, 2));
+  if (longest >= 0.0) return scale;
+  const double b = std::exp(-0.5 * std::pow(longest / params_.calibration_width, 2));
   return std::exp(b * std::log(scale) + (1.0 - b) * std::log(std::max(scale, 1.0)));
-}
-
-double PssPredictor::factor_trend(double h) const {
-  // the pairs shorter than h and those longer, each weighted as in spread_scale
-  const double width = params_.calibration_width;
-  const double x0 = std::log(std::max(h, 1e-3));
-  struct Side {
-    std::vector<std::pair<double, double>> pairs;  // factor, weight
-    double x = 0.0, weight = 0.0, weight2 = 0.0;   // weighted mean ln(gap), sum of w and w^2
-  } shorter, longer;
-  for (const CalibrationPair& c : calibration_) {
-    const double x = std::log(c.gap) - x0;
-    if (x == 0.0) continue;
-    const double w = std::exp(-0.5 * std::pow(x / width, 2));
-    Side& side = x < 0.0 ? shorter : longer;
-    side.pairs.emplace_back(c.error, w);
-    side.x += w * x;
-    side.weight += w;
-    side.weight2 += w * w;
-  }
-  // only between two gaps a kernel's width apart or more (not the jitter of one gap's pairs),
-  // and while each side has the pairs a statistic needs
-  const auto enough = [&](const Side& side) {
-    return side.pairs.size() >= params_.min_samples && side.weight > 0.0;
-  };
-  if (!enough(shorter) || !enough(longer)) return 0.0;
-  shorter.x /= shorter.weight;
-  longer.x /= longer.weight;
-  if (longer.x - shorter.x < width) return 0.0;
-  const auto median = [](Side& side) {
-    std::sort(side.pairs.begin(), side.pairs.end());
-    double below = 0.0;
-    for (const auto& [factor, w] : side.pairs) {
-      below += w;
-      if (below >= 0.5 * side.weight) return factor;
-    }
-    return side.pairs.back().first;
-  };
-  const double a = median(shorter), b = median(longer);
-  if (!(a > 0.0) || !(b > 0.0)) return 0.0;
-  // in full once the side with fewer (effective) pairs has the prior's
-  const double n = std::min(shorter.weight * shorter.weight / shorter.weight2,
-                            longer.weight * longer.weight / longer.weight2);
-  return std::min(1.0, n / params_.calibration_prior) * std::log(b / a) / (longer.x - shorter.x);
 }
 
 void PssPredictor::build_ensemble() {

@@ -686,42 +686,56 @@ TEST(PssPredictor, WhereFewPairsWereAsFarApartTheSpreadIsDrawnTowardsTheRawOne) 
   EXPECT_GT(p.spread_scale(12.0), 0.1);
 }
 
+// a predictor whose calibration holds `pairs`
+std::unique_ptr<PssPredictor> calibrated(const World& world, const ValueIterationPlanner& planner,
+                                         const std::vector<std::pair<double, double>>& pairs) {
+  auto p = std::make_unique<PssPredictor>(world, planner);
+  PssPredictor::CalibrationState state;
+  for (const auto& [gap, factor] : pairs) state.pairs.push_back({gap, factor});
+  p->restore_calibration(std::move(state));
+  return p;
+}
+
 TEST(PssPredictor, BetweenTwoGapsTheCalibrationFollowsTheTrendOfTheirFactors) {
   const auto world = test::box_room(8.0f, 4.0f);
   const ValueIterationPlanner planner(*world);
-  PssPredictor p(*world, planner);
   // 48 pairs 6 s apart whose factors run evenly from 0.5 to 1.5, and 48 pairs 12 s apart whose
   // factors are twice those
-  PssPredictor::CalibrationState state;
+  std::vector<std::pair<double, double>> pairs;
   for (int i = 0; i < 48; ++i) {
     const double f = 0.5 + static_cast<double>(i) / 47.0;
-    state.pairs.push_back({6.0, f});
-    state.pairs.push_back({12.0, 2.0 * f});
+    pairs.emplace_back(6.0, f);
+    pairs.emplace_back(12.0, 2.0 * f);
   }
-  p.restore_calibration(state);
+  const auto p = calibrated(*world, planner, pairs);
   const double middle = std::sqrt(6.0 * 12.0);
-  // the factor doubles from 6 s to 12 s: d ln(factor) / d ln(gap) = ln 2 / ln 2 (the two sides'
-  // medians are the same rank of each; 1e-12: rounding of the logarithms)
-  EXPECT_NEAR(p.factor_trend(middle), 1.0, 1e-12);
-  // halfway in ln(gap) the factor is halfway between the two gaps' in ln (3%: the widening for
-  // the effective number of pairs, 96 there against 49 at either gap, differs by 1%), where the
-  // quantile of their mix would be near the larger gap's (0.94 of the mix: 0.88 of the 12 s
-  // pairs, all of the 6 s ones, 2.76 before the widening against 2.04)
-  const double between = std::sqrt(p.spread_scale(6.0) * p.spread_scale(12.0));
-  EXPECT_NEAR(p.spread_scale(middle), between, 0.03 * between);
-  // no trend at the gaps themselves, beyond them, or between one gap's jittered pairs
-  EXPECT_EQ(p.factor_trend(6.0), 0.0);
-  EXPECT_EQ(p.factor_trend(12.0), 0.0);
-  EXPECT_EQ(p.factor_trend(4.0), 0.0);
-  EXPECT_EQ(p.factor_trend(20.0), 0.0);
-  PssPredictor jittered(*world, planner);
-  PssPredictor::CalibrationState close;
+  // the factor doubles from 6 s to 12 s: d ln(factor) / d ln(gap) = ln 2 / ln 2 (both sides'
+  // pairs weigh alike, so their weighted medians are the same rank of each; 1e-12: rounding)
+  EXPECT_NEAR(p->factor_trend(middle), 1.0, 1e-12);
+  // halfway in ln(gap) the factor is halfway between the two gaps' in ln (1%: the widening for
+  // the effective number of pairs, 96 there against 50 at either gap, differs by 0.7%), where the
+  // 94% quantile of their mix would be near the longer gap's (all the 6 s pairs and 43 of the
+  // 48 12 s ones below it: 2.79 before halving and widening, against 2.06)
+  const double between = std::sqrt(p->spread_scale(6.0) * p->spread_scale(12.0));
+  EXPECT_NEAR(p->spread_scale(middle), between, 0.01 * between);
+  // no trend at or beyond the shortest and longest gaps
+  for (const double h : {4.0, 6.0, 12.0, 20.0}) EXPECT_EQ(p->factor_trend(h), 0.0) << h;
+  // nor between the jittered pairs of one gap, nor where the shorter pairs' typical factor is 0
+  std::vector<std::pair<double, double>> jittered, exact;
   for (int i = 0; i < 48; ++i) {
-    close.pairs.push_back({5.9, 1.0});
-    close.pairs.push_back({6.1, 2.0});
+    jittered.emplace_back(i % 2 ? 5.9 : 6.1, i % 2 ? 1.0 : 2.0);
+    exact.emplace_back(i % 2 ? 6.0 : 12.0, i % 2 ? 0.0 : 1.0);
   }
-  jittered.restore_calibration(close);
-  EXPECT_EQ(jittered.factor_trend(6.0), 0.0);
+  EXPECT_EQ(calibrated(*world, planner, jittered)->factor_trend(6.0), 0.0);
+  EXPECT_EQ(calibrated(*world, planner, exact)->factor_trend(middle), 0.0);
+  // four 12 s pairs: half the prior's 8, so half the trend
+  std::vector<std::pair<double, double>> few(48, {6.0, 1.0});
+  few.insert(few.end(), 4, {12.0, 2.0});
+  EXPECT_NEAR(calibrated(*world, planner, few)->factor_trend(middle), 0.5, 1e-12);
+  // a factor eight times as large at twice the gap (a trend of 3) is held to 2
+  std::vector<std::pair<double, double>> steep(48, {6.0, 1.0});
+  steep.insert(steep.end(), 48, {12.0, 8.0});
+  EXPECT_EQ(calibrated(*world, planner, steep)->factor_trend(middle), 2.0);
 }
 
 TEST(PssPredictor, TheSpreadIsTheSameWhenAskedForLateOrAfterCatchingUp) {

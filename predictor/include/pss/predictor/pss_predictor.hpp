@@ -52,19 +52,18 @@
 // raw spread there (its ensemble's too), for the last `calibration_pairs` pairs (enough that the
 // gaps of two packets lost in a row, one pair in twenty at a quarter lost, are among them by the
 // handful). It puts `calibration_coverage` of those errors within 2 spreads, the pairs about as far
-// apart as the time asked for weighing most (a robot's errors do not grow alike at every gap),
-// each pair's factor first carried to that time along the trend from the shorter pairs' typical
-// factor to the longer ones' where the time lies between their gaps (a quantile of a mix of two
-// gaps' factors is wider than the one between them: acapulco was over-covered halfway between its
-// 6 s and 12 s pairs, edmonton between its 12 s and 18 s ones); it
-// is drawn towards all pairs' scale (but not below 1), and that towards 1, while there are fewer
-// than `calibration_prior` pairs, and each is widened by how little its pairs tell of a new error
-// (predictive_widening of their number: a sample quantile of a few errors covers a new one less
-// often than its level, the largest of n only about n/(n+1) of the time); longer after a sync than
-// any pair was apart, the spread is not narrowed below the raw one. Pairs the predictor did not
-// roll out itself (learned only, or before the spread was asked for) are replayed from the learning
-// window when the spread is next needed, so that the scale, too, is the same however the syncs
-// arrived.
+// apart as the time asked for weighing most (a robot's errors do not grow alike at every gap), each
+// pair's factor first carried to that time along the trend from the shorter pairs' typical factor
+// to the longer ones' where the time lies between their gaps (factor_trend: a quantile of a mix of
+// two gaps' factors is wider than the one between them; acapulco was over-covered halfway between
+// its 6 s and 12 s pairs, edmonton between its 12 s and 18 s ones); it is drawn towards all pairs'
+// scale (but not below 1), and that towards 1, while there are fewer than `calibration_prior`
+// pairs, and each is widened by how little its pairs tell of a new error (predictive_widening of
+// their number: a sample quantile of a few errors covers a new one less often than its level, the
+// largest of n only about n/(n+1) of the time); longer after a sync than any pair was apart, the
+// spread is not narrowed below the raw one. Pairs the predictor did not roll out itself (learned
+// only, or before the spread was asked for) are replayed from the learning window when the spread
+// is next needed, so that the scale, too, is the same however the syncs arrived.
 //
 // The rollout is on a fixed grid of steps from the sync (RolloutPredictor): forward queries
 // continue it, an earlier query restarts it, and the same syncs and time give the same state.
@@ -266,10 +265,11 @@ class PssPredictor : public RolloutPredictor {
   const std::deque<CalibrationPair>& calibration() const { return calibration_; }
   double spread_scale(double h) const;
   // d ln(factor) / d ln(gap) about h: of the calibration's pairs shorter and longer than h
-  // (weighted as spread_scale weighs them), the ratio of their factors' weighted medians over
-  // the distance of their mean ln(gap)s; 0 unless h lies between two gaps at least the kernel's
-  // width apart (not within the jitter of one gap), each side with min_samples pairs; drawn
-  // towards 0 while the side with fewer has fewer (effective) pairs than the calibration's prior
+  // (weighted as spread_scale weighs them), the logarithm of the ratio of their factors'
+  // weighted medians over the distance of their ln(gap)s' weighted medians; 0 unless each side
+  // has min_samples pairs, those medians are at least the kernel's width apart (not within the
+  // jitter of one gap) and both factors' are above 0; drawn towards 0 while the side with fewer
+  // has fewer (effective) pairs than the calibration's prior, and within [-2, 2]
   double factor_trend(double h) const;
   // The calibration and the look-ahead's pairs, to hand to a predictor rebuilt from the same
   // stream (an evicted robot's): it then rolls out only the pairs after `to` and
@@ -295,6 +295,13 @@ class PssPredictor : public RolloutPredictor {
   Acceleration command(const RobotState& s, std::int64_t k) override;
 
  private:
+  // the calibration's pairs as seen from h seconds after a sync: each its ln(gap / h), its weight
+  // (the nearest pairs' 1) and its factor
+  struct WeighedPair {
+    double x, w, factor;
+  };
+  std::vector<WeighedPair> weigh_calibration(double h) const;
+  double trend_of(const std::vector<WeighedPair>& pairs) const;
   // where to head from p: the planner's target, else the goal, else far along the sync's heading
   std::optional<Eigen::Vector2d> next_target(const Eigen::Vector2d& p) const;
   // the velocities the robot would command k steps after the sync, without obstacles
