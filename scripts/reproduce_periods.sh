@@ -37,11 +37,12 @@ summary="$out/periods.md"
     echo
     echo "## A packet every $period s"
     echo
-    # the summary table only (the per-bin tables are in each folder's results.md)
-    "$python" "$root/samples/experiment/summarize_results.py" "${tables[@]}" | sed -n '1,/^$/p'
+    # the summary table only, up to the first blank line (the per-bin tables are in each
+    # folder's results.md); awk reads on to the end, so the summariser never writes to a closed pipe
+    "$python" "$root/samples/experiment/summarize_results.py" "${tables[@]}" |
+      awk 'NF == 0 { done = 1 } !done'
   done
 } >"$summary"
-sed -i '$ { /^$/d }' "$summary"  # no blank line at the end
 cp "$summary" "$root/docs/periods.md"
 for dir in "$out"/*-period-*/; do
   name=$(basename "$dir")

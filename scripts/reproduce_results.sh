@@ -4,7 +4,7 @@
 # the next stop or the path 8 m on), and the office and institute experiments (20 runs, a packet
 # every 6 s, a fifth lost) without and with a navigation mismatch of 0.2; PSS, extrapolation and
 # planner pursuit, PSS with its spread. Writes everything under OUT (default out/results) and
-# copies the tables and plots into docs/. Takes about 4 minutes on 2 idle cores.
+# copies the tables and plots into docs/. Takes about 3 minutes on 2 idle cores.
 set -euo pipefail
 # shellcheck source=scripts/results_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/results_common.sh"
