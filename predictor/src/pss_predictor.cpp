@@ -23,6 +23,20 @@ double percentile(std::vector<double> values, double p) {
   return values[k];
 }
 
+// the smallest of `values` (each with its weight, not all 0) below which, with itself, lies the
+// share p of their weight
+double weighted_quantile(std::vector<std::pair<double, double>> values, double p) {
+  double total = 0.0;
+  for (const auto& [value, w] : values) total += w;
+  std::sort(values.begin(), values.end());
+  double below = 0.0;
+  for (const auto& [value, w] : values) {
+    below += w;
+    if (below >= p * total) return value;
+  }
+  return values.back().first;
+}
+
 // m from the sync's goal (infinite without one)
 double distance_to_goal(const SyncMessage& m) {
   return m.goal ? std::hypot(m.goal->x() - m.pose.x, m.goal->y() - m.pose.y)
@@ -571,32 +585,23 @@ double PssPredictor::trend_of(const std::vector<WeighedPair>& pairs) const {
   // the pairs shorter than h and those longer: of each, the weighted medians of the factor and
   // of ln(gap / h), and its effective number of pairs
   struct Side {
-    std::vector<WeighedPair> pairs;
+    std::vector<std::pair<double, double>> factors, xs;  // each with its weight
     double weight = 0.0, weight2 = 0.0;
   } shorter, longer;
   for (const WeighedPair& q : pairs) {
     if (q.x == 0.0) continue;
     Side& side = q.x < 0.0 ? shorter : longer;
-    side.pairs.push_back(q);
+    side.factors.emplace_back(q.factor, q.w);
+    side.xs.emplace_back(q.x, q.w);
     side.weight += q.w;
     side.weight2 += q.w * q.w;
   }
-  if (shorter.pairs.size() < params_.min_samples || longer.pairs.size() < params_.min_samples)
+  if (shorter.factors.size() < params_.min_samples || longer.factors.size() < params_.min_samples)
     return 0.0;
-  const auto median = [](Side& side, auto of) {
-    std::sort(side.pairs.begin(), side.pairs.end(),
-              [&](const WeighedPair& a, const WeighedPair& b) { return of(a) < of(b); });
-    double below = 0.0;
-    for (const WeighedPair& q : side.pairs) {
-      below += q.w;
-      if (below >= 0.5 * side.weight) return of(q);
-    }
-    return of(side.pairs.back());
-  };
-  const auto factor = [](const WeighedPair& q) { return q.factor; };
-  const auto x = [](const WeighedPair& q) { return q.x; };
-  const double distance = median(longer, x) - median(shorter, x);
-  const double a = median(shorter, factor), b = median(longer, factor);
+  const double distance =
+      weighted_quantile(std::move(longer.xs), 0.5) - weighted_quantile(std::move(shorter.xs), 0.5);
+  const double a = weighted_quantile(std::move(shorter.factors), 0.5);
+  const double b = weighted_quantile(std::move(longer.factors), 0.5);
   // only between two gaps a kernel's width apart or more (not within the jitter of one gap's
   // pairs), and where both sides' typical factor tells one
   if (!(distance >= params_.calibration_width) || !(a > 0.0) || !(b > 0.0)) return 0.0;
@@ -625,15 +630,7 @@ double PssPredictor::spread_scale(double h) const {
     sum2 += q.w * q.w;
     longest = std::max(longest, q.x);
   }
-  std::sort(weighted.begin(), weighted.end());
-  double below = 0.0, q = weighted.back().first;
-  for (const auto& [factor, w] : weighted) {
-    below += w;
-    if (below >= params_.calibration_coverage * sum) {
-      q = factor;
-      break;
-    }
-  }
+  const double q = weighted_quantile(std::move(weighted), params_.calibration_coverage);
   // those pairs' factor, widened for their effective number and, while that is small, drawn
   // towards the pooled one, or the raw spread's 1 where the pooled is narrower (the pooled
   // factor is mostly that of other gaps: a robot's errors grow faster than the raw spread from
