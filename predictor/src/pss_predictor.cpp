@@ -687,6 +687,7 @@ void PssPredictor::begin(const SyncMessage& m) {
   const DriveLimits& sheet = world_.robot().limits;
   rng_ = Rng(seed_of(m, member_));
   at_goal_ = false;
+  blocked_ = 0;
   lookahead_ =
       leader_ != nullptr ? leader_->lookahead_ * lookahead_factor_ : choose_lookahead(m.stamp);
   value_function_.reset();
@@ -840,11 +841,19 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
 
   // the robot's own motion bent towards the plan, within a period's accelerations, when the
   // dynamic window admits it
+  bool wants_to_drive = false;
   if (params_.follow) {
     auto [v, omega] = desired(s, k);
     v = std::max(0.0, std::clamp(v, s.v - lim.acc_v * period, s.v + lim.acc_v * period));
     omega = std::clamp(omega, s.omega - lim.acc_omega * period, s.omega + lim.acc_omega * period);
-    if (window_.admissible(v, omega, lim.acc_v)) {
+    wants_to_drive = v > 0.0;
+    const bool free = window_.admissible(v, omega, lim.acc_v);
+    if (free) blocked_ = 0;
+    // held in place by the window longer than unstick_time while the plan drives on: the plan's
+    // command (the real robot got through)
+    const bool stuck = value_function_ && params_.unstick_time > 0.0 &&
+                       static_cast<double>(blocked_) * period >= params_.unstick_time - 1e-9;
+    if (free || (wants_to_drive && stuck)) {
       decision_ = {};
       decision_.v = v;
       decision_.omega = omega;
@@ -868,6 +877,7 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
     window_limits.v_max *= std::max(0.0, std::cos(error));
   }
   decision_ = window_.decide(s.v, s.omega, target_rf, window_limits);
+  blocked_ = wants_to_drive && decision_.v <= 0.0 ? blocked_ + 1 : 0;
   acc_ = {(decision_.v - s.v) / period, (decision_.omega - s.omega) / period};
   return acc_;
 }

@@ -1,7 +1,8 @@
 // PSS (paper section 3): around a corner where extrapolation drives into the wall, resyncing
-// mid-rollout, determinism of forward and restarted rollouts, dwelling at the goal, driving on
-// without a goal, learning the cruise speed and the look-ahead from the sync stream, and leaving
-// a stop as the stream shows the robot leaving them.
+// mid-rollout, determinism of forward and restarted rollouts, dwelling at the goal, going on
+// through a door the dynamic window's footprint does not fit, driving on without a goal,
+// learning the cruise speed and the look-ahead from the sync stream, and leaving a stop as the
+// stream shows the robot leaving them.
 #include "pss/predictor/pss_predictor.hpp"
 
 #include <gtest/gtest.h>
@@ -39,26 +40,58 @@ double clearance(const Pose2& p, const std::vector<Box2>& boxes) {
   return best;
 }
 
+// A world of walls 2 m high (each also kept in `boxes`) on a floor under all of them, and a B21.
+std::unique_ptr<World> walled(const char* name, const std::vector<Box2>& walls,
+                              std::vector<Box2>& boxes) {
+  TriangleMesh mesh;
+  Box2 all;
+  for (const Box2& w : walls) {
+    mesh.add_box({static_cast<float>(w.min().x()), static_cast<float>(w.min().y()), 0.0f},
+                 {static_cast<float>(w.max().x()), static_cast<float>(w.max().y()), 2.0f}, 0);
+    boxes.push_back(w);
+    all.extend(w);
+  }
+  mesh.add_box({static_cast<float>(all.min().x()), static_cast<float>(all.min().y()), -0.05f},
+               {static_cast<float>(all.max().x()), static_cast<float>(all.max().y()), 0.0f}, 1);
+  Material floor = plaster_material();
+  floor.name = "floor";
+  return std::make_unique<World>(name, std::move(mesh),
+                                 std::vector<Material>{plaster_material(), floor},
+                                 load_robot(test::models_dir() / "b21" / "b21.json"));
+}
+
+Box2 wall(double x0, double y0, double x1, double y1) {
+  return {Eigen::Vector2d(x0, y0), Eigen::Vector2d(x1, y1)};
+}
+
 // An L-shaped corridor 2 m wide: east along y = 0 from x = 0 to 10, then north along x = 9 up to
 // y = 10. Walls 0.1 m thick.
 std::unique_ptr<World> l_corridor(std::vector<Box2>& boxes) {
-  TriangleMesh mesh;
-  const auto add = [&](float x0, float y0, float x1, float y1) {
-    mesh.add_box({x0, y0, 0.0f}, {x1, y1, 2.0f}, 0);
-    boxes.emplace_back(Eigen::Vector2d(x0, y0), Eigen::Vector2d(x1, y1));
-  };
-  add(-0.1f, -1.1f, 10.1f, -1.0f);  // south
-  add(-0.1f, 1.0f, 8.0f, 1.1f);     // north of the east leg
-  add(-0.1f, -1.0f, 0.0f, 1.0f);    // west end
-  add(10.0f, -1.1f, 10.1f, 10.1f);  // east
-  add(7.9f, 1.0f, 8.0f, 10.0f);     // west of the north leg
-  add(7.9f, 10.0f, 10.1f, 10.1f);   // north end
-  mesh.add_box({-0.1f, -1.1f, -0.05f}, {10.1f, 10.1f, 0.0f}, 1);
-  Material floor = plaster_material();
-  floor.name = "floor";
-  return std::make_unique<World>("l-corridor", std::move(mesh),
-                                 std::vector<Material>{plaster_material(), floor},
-                                 load_robot(test::models_dir() / "b21" / "b21.json"));
+  return walled("l-corridor",
+                {
+                    wall(-0.1, -1.1, 10.1, -1.0),  // south
+                    wall(-0.1, 1.0, 8.0, 1.1),     // north of the east leg
+                    wall(-0.1, -1.0, 0.0, 1.0),    // west end
+                    wall(10.0, -1.1, 10.1, 10.1),  // east
+                    wall(7.9, 1.0, 8.0, 10.0),     // west of the north leg
+                    wall(7.9, 10.0, 10.1, 10.1),   // north end
+                },
+                boxes);
+}
+
+// A corridor 2 m wide along y = 0 from x = 0 to 12, closed at both ends, and across it at
+// x = 5 a wall with a door `door` wide about y = 0. Walls 0.1 m thick.
+std::unique_ptr<World> corridor_with_door(double door, std::vector<Box2>& boxes) {
+  return walled("corridor",
+                {
+                    wall(-0.1, -1.1, 12.1, -1.0),       // south
+                    wall(-0.1, 1.0, 12.1, 1.1),         // north
+                    wall(-0.1, -1.0, 0.0, 1.0),         // west end
+                    wall(12.0, -1.0, 12.1, 1.0),        // east end
+                    wall(5.0, -1.0, 5.1, -0.5 * door),  // the door's south jamb
+                    wall(5.0, 0.5 * door, 5.1, 1.0),    // its north jamb
+                },
+                boxes);
 }
 
 class LCorridor : public ::testing::Test {
@@ -194,6 +227,34 @@ TEST(PssPredictor, StopsAndDwellsAtTheGoal) {
   const PredictedState later = p.predict(60.0);
   EXPECT_EQ(later.pose.x, at.pose.x);
   EXPECT_EQ(later.pose.y, at.pose.y);
+}
+
+TEST(PssPredictor, ARolloutHeldInPlaceByTheWindowGoesOnAlongThePlan) {
+  // a door 0.64 m wide: the planner's way goes through it (the B21 is 0.52 m across), but the
+  // dynamic window's footprint, the radius and its safety margin, is 0.62 m across and touches
+  // the jambs, so the window stops the robot before the door and holds it there; the real robot
+  // got through, and so does the rollout, along the plan, once held longer than unstick_time
+  std::vector<Box2> boxes;
+  const auto world = corridor_with_door(0.64, boxes);
+  const ValueIterationPlanner planner(*world);
+  const SyncMessage m = sync_at(0.0, {1.0, 0.0, 0.0}, 0.3, 0.0, Eigen::Vector2d(9.0, 0.0));
+  PssParams never;
+  never.unstick_time = 0.0;
+  PssPredictor held(*world, planner, never), freed(*world, planner);
+  held.sync(m);
+  freed.sync(m);
+  const PredictedState stood = held.predict(40.0);
+  EXPECT_LT(stood.pose.x, 5.0);  // before the door's wall
+  EXPECT_NEAR(stood.v, 0.0, 1e-9);
+  double closest = std::numeric_limits<double>::infinity();
+  for (double t = 0.5; t <= 40.0; t += 0.5)
+    closest = std::min(closest, clearance(freed.predict(t).pose, boxes));
+  const PredictedState end = freed.predict(40.0);
+  EXPECT_TRUE(freed.at_goal());
+  // stopped within the goal's tolerance plus what braking from 0.3 m/s adds
+  EXPECT_LT(std::hypot(end.pose.x - 9.0, end.pose.y), 0.5);
+  // through the door, not through a jamb: the B21 itself touched nothing
+  EXPECT_GT(closest, world->robot().radius);
 }
 
 TEST(PssPredictor, WithoutAGoalKeepsItsHeadingAndStopsBeforeTheWall) {

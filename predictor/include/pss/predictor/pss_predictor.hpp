@@ -18,8 +18,11 @@
 // stopping at the goal allows. That command is taken when the dynamic window admits it (the robot
 // cannot reach an obstacle of its simulated sensor readings within a period and can stop before
 // one); otherwise the dynamic window's objective G = sigma(alpha heading + beta dist + gamma vel)
-// chooses among the admissible velocities, as in the paper. Without a goal it keeps the sync's
-// heading and speed, the window slowing it before walls and steering round them.
+// chooses among the admissible velocities, as in the paper. A window that has held the robot in
+// place for unstick_time while the plan drives on (a door narrower than the footprint and its
+// safety margin, a passage the map's noise narrows: the real robot got through) gives way to the
+// plan's command until it admits one again. Without a goal it keeps the sync's heading and speed,
+// the window slowing it before walls and steering round them.
 //
 // Learning from the stream (the last `history` syncs, so a robot rebuilt from them predicts
 // the same; nothing is tuned per robot or building): real robots drive slower, faster and less
@@ -106,6 +109,9 @@ struct PssParams {
   std::size_t lookahead_min_pairs = 32;  // before these, follow_lookahead (a short run's few
                                          // pairs choose by chance)
   double speed_time = 0.0;  // s: the sync's speed relaxes to the cruise speed; 0: learned
+  // s: once the dynamic window has held the robot in place this long while the plan would drive
+  // on, it takes the plan's command (0: never)
+  double unstick_time = 1.0;
   // learning from the sync stream
   double speed_percentile = 0.5;        // of |v| over the syncs that drive: the cruise speed
   double turn_percentile = 0.9;         // of |omega| over the syncs that move: the turn rate
@@ -381,6 +387,7 @@ class PssPredictor : public RolloutPredictor {
   bool drives_to_goal_ = true;     // the sync does not stand at its goal
   double jitter_ = 0.0;            // of the reported positions, m
   bool at_goal_ = false;
+  int blocked_ = 0;
 };
 
 }  // namespace pss
