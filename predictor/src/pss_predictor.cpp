@@ -768,6 +768,10 @@ std::optional<Eigen::Vector2d> PssPredictor::next_target(const Eigen::Vector2d& 
   return std::nullopt;
 }
 
+double PssPredictor::turn_slowing(double bearing_error) const {
+  return std::min(1.0, std::max(0.0, std::cos(bearing_error)) / std::cos(params_.slow_from));
+}
+
 std::pair<double, double> PssPredictor::desired(const RobotState& s, std::int64_t k) const {
   const double t = static_cast<double>(k) * params_.step;
   const DriveLimits& lim = limits();
@@ -794,7 +798,7 @@ std::pair<double, double> PssPredictor::desired(const RobotState& s, std::int64_
                        ? std::copysign(turn, alpha)
                        : std::clamp(std::max(v, params_.driving_speed) * 2.0 * std::sin(alpha) / d,
                                     -turn, turn);
-      if (params_.slow_in_turns) slow = std::max(0.0, std::cos(alpha));
+      if (params_.slow_in_turns) slow = turn_slowing(alpha);
     }
   }
   const double w = std::exp(-t / params_.steer_time);
@@ -874,7 +878,7 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   if (target_) target_rf = to_robot_frame(s.pose, *target_);
   if (target_rf && params_.slow_in_turns) {
     const double error = std::atan2(target_rf->y(), target_rf->x());
-    window_limits.v_max *= std::max(0.0, std::cos(error));
+    window_limits.v_max *= turn_slowing(error);
   }
   decision_ = window_.decide(s.v, s.omega, target_rf, window_limits);
   blocked_ = wants_to_drive && decision_.v <= 0.0 ? blocked_ + 1 : 0;

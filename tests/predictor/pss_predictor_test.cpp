@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <numbers>
 #include <vector>
 
 #include "pss/predictor/extrapolation.hpp"
@@ -255,6 +256,29 @@ TEST(PssPredictor, ARolloutHeldInPlaceByTheWindowGoesOnAlongThePlan) {
   EXPECT_LT(std::hypot(end.pose.x - 9.0, end.pose.y), 0.5);
   // through the door, not through a jamb: the B21 itself touched nothing
   EXPECT_GT(closest, world->robot().radius);
+}
+
+TEST(PssPredictor, KeepsItsSpeedIntoAGentleTurnAndTurnsOnTheSpotTowardsAGoalBehind) {
+  const auto world = test::box_room(8.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  // the goal 0.5 rad off the heading (within slow_from, 45 degrees): on at the sync's speed
+  // (relaxing towards the data sheet's half speed, 0.475 m/s, until the stream shows one)
+  const SyncMessage gentle = sync_at(0.0, {1.0, 2.0, 0.5}, 0.4, 0.0, Eigen::Vector2d(7.0, 2.0));
+  PssParams from_0;
+  from_0.slow_from = 0.0;
+  PssPredictor keeps(*world, planner), slows(*world, planner, from_0);
+  keeps.sync(gentle);
+  slows.sync(gentle);
+  EXPECT_GE(keeps.predict(0.5).v, 0.4);
+  EXPECT_LT(slows.predict(0.5).v, 0.39);  // cos(0.5) = 0.88 of it, less as the turn fades in
+  // the goal behind: it turns on the spot (within a few centimetres, what the window's
+  // decisions creep) towards it before it drives
+  PssPredictor turns(*world, planner);
+  turns.sync(sync_at(0.0, {4.0, 2.0, std::numbers::pi}, 0.0, 0.0, Eigen::Vector2d(7.0, 2.0)));
+  const PredictedState turned = turns.predict(2.5);
+  EXPECT_LT(std::hypot(turned.pose.x - 4.0, turned.pose.y - 2.0), 0.1);
+  EXPECT_LT(std::abs(turned.pose.theta), 1.2);  // from pi, most of the way to the goal's 0
+  EXPECT_GT(turns.predict(5.0).pose.x, 4.3);
 }
 
 TEST(PssPredictor, WithoutAGoalKeepsItsHeadingAndStopsBeforeTheWall) {

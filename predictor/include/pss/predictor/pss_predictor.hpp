@@ -14,7 +14,7 @@
 // keeps what it was doing — its speed and turn rate — and hands over to following the plan
 // as the real robot does: its turn rate fades (steer_time) into the arc through the path's point
 // a look-ahead distance on (learned, below), and its speed relaxes to its cruise speed at the
-// rate the stream has shown (speed persistence, below), slower into turns and no faster than
+// rate the stream has shown (speed persistence, below), slower into sharp turns, no faster than
 // stopping at the goal allows. That command is taken when the dynamic window admits it (the robot
 // cannot reach an obstacle of its simulated sensor readings within a period and can stop before
 // one); otherwise the dynamic window's objective G = sigma(alpha heading + beta dist + gamma vel)
@@ -78,6 +78,7 @@
 #include <deque>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <vector>
 
@@ -96,8 +97,13 @@ struct PssParams {
   double step = 0.05;           // seconds per odometry step (3.1); divides dwa.period
   DwaParams dwa;                // decisions at 4 Hz
   double goal_tolerance = 0.2;  // metres: within this of its goal the robot stops there
-  bool slow_in_turns = true;    // speed * cos(bearing error to the target), 0 beyond 90 degrees
-  bool sensor_noise = false;    // simulate sensor noise (seeded from the sync) or ideal sensors
+  // slower into turns: beyond slow_from (rad) of bearing error to the target, the speed times
+  // cos(error) / cos(slow_from), 0 beyond 90 degrees; within it, none (the robots of the CARMEN
+  // logs keep their speed along the gentle curves of their way: from the error's 0, edmonton's
+  // rollouts were 16% slower than its robot 2 s after a sync)
+  bool slow_in_turns = true;
+  double slow_from = 0.25 * std::numbers::pi;
+  bool sensor_noise = false;  // simulate sensor noise (seeded from the sync) or ideal sensors
   // the robot's own motion, continued from the sync and bent towards the plan
   bool follow = true;             // false: the dynamic window's objective alone (the paper's)
   double steer_time = 1.0;        // s: the sync's turn rate gives way to the path's this fast
@@ -312,6 +318,8 @@ class PssPredictor : public RolloutPredictor {
   std::optional<Eigen::Vector2d> next_target(const Eigen::Vector2d& p) const;
   // the velocities the robot would command k steps after the sync, without obstacles
   std::pair<double, double> desired(const RobotState& s, std::int64_t k) const;
+  // the share of the speed kept with `bearing_error` (rad) to the target (slow_in_turns)
+  double turn_slowing(double bearing_error) const;
   // the ensemble's members: this predictor's parameters, perturbed, with noisy sensors
   void build_ensemble();
   // the least spread (the localisation's jitter), and the raw spread of the motion `h` seconds
