@@ -63,7 +63,9 @@ constexpr double kDefaultBeyondGoal = 0.5;
 // and at most this (pairs whose travel beyond the goal was short say little of the ratio)
 constexpr double kMostBeyondGoal = 2.0;
 // two positions of a standing robot further apart than this are a move, not jitter
-constexpr double kJitterMost = 0.3;  // m
+constexpr double kJitterMost = 0.3;   // m
+constexpr double kStuckSlack = 1e-9;  // s: decisions counted by their period, not rounded off
+constexpr double kMostSlowFrom = 80.0 * std::numbers::pi / 180.0;
 // the calibration's factor on the raw spread stays within these (a raw spread near 0, a robot
 // whose syncs never differ, would otherwise give any factor)
 constexpr double kLeastScale = 1e-2, kMostScale = 1e3;
@@ -750,13 +752,18 @@ void PssPredictor::begin(const SyncMessage& m) {
     heading_ = Eigen::Vector2d(std::cos(m.pose.theta), std::sin(m.pose.theta));
     dwa_limits_.v_max = sync_speed_;
   }
-  target_ = next_target({m.pose.x, m.pose.y});
+  target_ = next_target({m.pose.x, m.pose.y}, on_path_);
 }
 
-std::optional<Eigen::Vector2d> PssPredictor::next_target(const Eigen::Vector2d& p) const {
+std::optional<Eigen::Vector2d> PssPredictor::next_target(const Eigen::Vector2d& p,
+                                                         bool& on_path) const {
+  on_path = false;
   if (value_function_) {
     const auto lookahead = params_.follow ? std::optional<double>(lookahead_) : std::nullopt;
-    if (auto t = planner_.target(*value_function_, p, lookahead)) return t;
+    if (auto t = planner_.target(*value_function_, p, lookahead)) {
+      on_path = true;
+      return t;
+    }
     return goal_;  // no path from here: head for the goal, the window keeps it clear
   }
   if (heading_ && departure_from_) {
@@ -769,7 +776,9 @@ std::optional<Eigen::Vector2d> PssPredictor::next_target(const Eigen::Vector2d& 
 }
 
 double PssPredictor::turn_slowing(double bearing_error) const {
-  return std::min(1.0, std::max(0.0, std::cos(bearing_error)) / std::cos(params_.slow_from));
+  // slow_from within [0, 80 degrees]: beyond 90 its cosine would turn the speed negative
+  const double from = std::clamp(params_.slow_from, 0.0, kMostSlowFrom);
+  return std::min(1.0, std::max(0.0, std::cos(bearing_error)) / std::cos(from));
 }
 
 std::pair<double, double> PssPredictor::desired(const RobotState& s, std::int64_t k) const {
@@ -841,7 +850,7 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   // sense and re-take the planner's target
   sensors_.scan(s.pose, params_.sensor_noise ? &rng_ : nullptr, readings_);
   window_.set_obstacles(readings_);
-  target_ = next_target(p);
+  target_ = next_target(p, on_path_);
 
   // the robot's own motion bent towards the plan, within a period's accelerations, when the
   // dynamic window admits it
@@ -850,13 +859,14 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
     auto [v, omega] = desired(s, k);
     v = std::max(0.0, std::clamp(v, s.v - lim.acc_v * period, s.v + lim.acc_v * period));
     omega = std::clamp(omega, s.omega - lim.acc_omega * period, s.omega + lim.acc_omega * period);
-    wants_to_drive = v > 0.0;
+    // (only towards a point of the planner's path: in line of sight of the robot, clear of the
+    // map's obstacles grown by its radius)
+    wants_to_drive = v > 0.0 && on_path_ && params_.unstick_time > 0.0;
     const bool free = window_.admissible(v, omega, lim.acc_v);
     if (free) blocked_ = 0;
-    // held in place by the window longer than unstick_time while the plan drives on: the plan's
-    // command (the real robot got through)
-    const bool stuck = value_function_ && params_.unstick_time > 0.0 &&
-                       static_cast<double>(blocked_) * period >= params_.unstick_time - 1e-9;
+    // the window has not let the robot drive (it braked, stood or turned on the spot) for
+    // unstick_time while the plan's command drives on: that command (the real robot got through)
+    const bool stuck = static_cast<double>(blocked_) * period >= params_.unstick_time - kStuckSlack;
     if (free || (wants_to_drive && stuck)) {
       decision_ = {};
       decision_.v = v;

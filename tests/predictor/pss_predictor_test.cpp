@@ -81,7 +81,7 @@ std::unique_ptr<World> l_corridor(std::vector<Box2>& boxes) {
 }
 
 // A corridor 2 m wide along y = 0 from x = 0 to 12, closed at both ends, and across it at
-// x = 5 a wall with a door `door` wide about y = 0. Walls 0.1 m thick.
+// x = 5 a wall with a door `door` wide about y = 0 (0: none). Walls 0.1 m thick.
 std::unique_ptr<World> corridor_with_door(double door, std::vector<Box2>& boxes) {
   return walled("corridor",
                 {
@@ -245,7 +245,7 @@ TEST(PssPredictor, ARolloutHeldInPlaceByTheWindowGoesOnAlongThePlan) {
   held.sync(m);
   freed.sync(m);
   const PredictedState stood = held.predict(40.0);
-  EXPECT_LT(stood.pose.x, 5.0);  // before the door's wall
+  EXPECT_LT(stood.pose.x, 5.0);  // in the door's mouth, its centre short of the wall's face
   EXPECT_NEAR(stood.v, 0.0, 1e-9);
   double closest = std::numeric_limits<double>::infinity();
   for (double t = 0.5; t <= 40.0; t += 0.5)
@@ -258,21 +258,46 @@ TEST(PssPredictor, ARolloutHeldInPlaceByTheWindowGoesOnAlongThePlan) {
   EXPECT_GT(closest, world->robot().radius);
 }
 
+TEST(PssPredictor, NeverGoesOnThroughAWallTheWindowStopsItBefore) {
+  // a door narrower than the B21 (0.4 m, the robot 0.52 m across) and a wall without one: the
+  // planner has no path to the goal beyond, the rollout heads for the goal itself and the window
+  // stops it before the wall, where it stays (the way on is unknown, not blocked by the map's
+  // noise); synced driving straight at it and turning
+  for (const double door : {0.4, 0.0}) {
+    for (const double omega : {0.0, 0.3}) {
+      std::vector<Box2> boxes;
+      const auto world = corridor_with_door(door, boxes);
+      const ValueIterationPlanner planner(*world);
+      PssPredictor p(*world, planner);
+      p.sync(sync_at(0.0, {1.0, 0.0, 0.0}, 0.3, omega, Eigen::Vector2d(9.0, 0.0)));
+      double closest = std::numeric_limits<double>::infinity();
+      for (double t = 0.5; t <= 40.0; t += 0.5)
+        closest = std::min(closest, clearance(p.predict(t).pose, boxes));
+      EXPECT_LT(p.predict(40.0).pose.x, 5.0) << "door " << door << ", turn rate " << omega;
+      // the footprint touched nothing (the window stops it its safety margin short of a wall)
+      EXPECT_GT(closest, world->robot().radius) << "door " << door << ", turn rate " << omega;
+    }
+  }
+}
+
 TEST(PssPredictor, KeepsItsSpeedIntoAGentleTurnAndTurnsOnTheSpotTowardsAGoalBehind) {
   const auto world = test::box_room(8.0f, 4.0f);
   const ValueIterationPlanner planner(*world);
-  // the goal 0.5 rad off the heading (within slow_from, 45 degrees): on at the sync's speed
-  // (relaxing towards the data sheet's half speed, 0.475 m/s, until the stream shows one)
+  // the goal 0.5 rad off the heading (within slow_from, 45 degrees): on at the sync's speed (the
+  // one sync that drives is the cruise speed)
   const SyncMessage gentle = sync_at(0.0, {1.0, 2.0, 0.5}, 0.4, 0.0, Eigen::Vector2d(7.0, 2.0));
   PssParams from_0;
   from_0.slow_from = 0.0;
   PssPredictor keeps(*world, planner), slows(*world, planner, from_0);
   keeps.sync(gentle);
   slows.sync(gentle);
-  EXPECT_GE(keeps.predict(0.5).v, 0.4);
-  EXPECT_LT(slows.predict(0.5).v, 0.39);  // cos(0.5) = 0.88 of it, less as the turn fades in
-  // the goal behind: it turns on the spot (within a few centimetres, what the window's
-  // decisions creep) towards it before it drives
+  EXPECT_NEAR(keeps.predict(1.0).v, 0.4, 1e-9);
+  // slowed from a bearing error of 0: by 1 s the path's arc has 63% of the say (the sync's turn
+  // rate fades with e^-1), and cos(0.5) = 0.88 of the speed would take 8% off; at least 3%
+  // leaves for the error the turn has taken off by then (0.376 m/s as measured)
+  EXPECT_LT(slows.predict(1.0).v, 0.97 * 0.4);
+  // the goal behind: it turns on the spot (within 0.1 m: the window's decisions creep) towards
+  // it before it drives
   PssPredictor turns(*world, planner);
   turns.sync(sync_at(0.0, {4.0, 2.0, std::numbers::pi}, 0.0, 0.0, Eigen::Vector2d(7.0, 2.0)));
   const PredictedState turned = turns.predict(2.5);

@@ -18,11 +18,13 @@
 // stopping at the goal allows. That command is taken when the dynamic window admits it (the robot
 // cannot reach an obstacle of its simulated sensor readings within a period and can stop before
 // one); otherwise the dynamic window's objective G = sigma(alpha heading + beta dist + gamma vel)
-// chooses among the admissible velocities, as in the paper. A window that has held the robot in
-// place for unstick_time while the plan drives on (a door narrower than the footprint and its
-// safety margin, a passage the map's noise narrows: the real robot got through) gives way to the
-// plan's command until it admits one again. Without a goal it keeps the sync's heading and speed,
-// the window slowing it before walls and steering round them.
+// chooses among the admissible velocities, as in the paper. A window that has not let the robot
+// drive (it braked, stood or turned on the spot) for unstick_time while the command towards a
+// point of the planner's path drives on (a door narrower than the footprint and its safety
+// margin, a passage the map's noise narrows: the real robot got through) gives way to that
+// command until it admits one again; never towards a goal the planner has no path to, nor along
+// a departure's ray. Without a goal it keeps the sync's heading and speed, the window slowing it
+// before walls and steering round them.
 //
 // Learning from the stream (the last `history` syncs, so a robot rebuilt from them predicts
 // the same; nothing is tuned per robot or building): real robots drive slower, faster and less
@@ -97,10 +99,10 @@ struct PssParams {
   double step = 0.05;           // seconds per odometry step (3.1); divides dwa.period
   DwaParams dwa;                // decisions at 4 Hz
   double goal_tolerance = 0.2;  // metres: within this of its goal the robot stops there
-  // slower into turns: beyond slow_from (rad) of bearing error to the target, the speed times
-  // cos(error) / cos(slow_from), 0 beyond 90 degrees; within it, none (the robots of the CARMEN
-  // logs keep their speed along the gentle curves of their way: from the error's 0, edmonton's
-  // rollouts were 16% slower than its robot 2 s after a sync)
+  // slower into turns: beyond slow_from (rad, at most 80 degrees) of bearing error to the
+  // target, the speed times cos(error) / cos(slow_from), 0 beyond 90 degrees; within it, none
+  // (the robots of the CARMEN logs keep their speed along the gentle curves of their way: from
+  // the error's 0, edmonton's rollouts were 16% slower than its robot 2 s after a sync)
   bool slow_in_turns = true;
   double slow_from = 0.25 * std::numbers::pi;
   bool sensor_noise = false;  // simulate sensor noise (seeded from the sync) or ideal sensors
@@ -115,8 +117,8 @@ struct PssParams {
   std::size_t lookahead_min_pairs = 32;  // before these, follow_lookahead (a short run's few
                                          // pairs choose by chance)
   double speed_time = 0.0;  // s: the sync's speed relaxes to the cruise speed; 0: learned
-  // s: once the dynamic window has held the robot in place this long while the plan would drive
-  // on, it takes the plan's command (0: never)
+  // s: once the dynamic window has not let the robot drive this long while the command towards
+  // a point of the planner's path would, it takes that command (0: never)
   double unstick_time = 1.0;
   // learning from the sync stream
   double speed_percentile = 0.5;        // of |v| over the syncs that drive: the cruise speed
@@ -314,8 +316,9 @@ class PssPredictor : public RolloutPredictor {
   };
   std::vector<WeighedPair> weigh_calibration(double h) const;
   double trend_of(const std::vector<WeighedPair>& pairs) const;
-  // where to head from p: the planner's target, else the goal, else far along the sync's heading
-  std::optional<Eigen::Vector2d> next_target(const Eigen::Vector2d& p) const;
+  // where to head from p: the planner's target (on_path: true), else the goal, else far along
+  // the sync's heading
+  std::optional<Eigen::Vector2d> next_target(const Eigen::Vector2d& p, bool& on_path) const;
   // the velocities the robot would command k steps after the sync, without obstacles
   std::pair<double, double> desired(const RobotState& s, std::int64_t k) const;
   // the share of the speed kept with `bearing_error` (rad) to the target (slow_in_turns)
@@ -395,7 +398,8 @@ class PssPredictor : public RolloutPredictor {
   bool drives_to_goal_ = true;     // the sync does not stand at its goal
   double jitter_ = 0.0;            // of the reported positions, m
   bool at_goal_ = false;
-  int blocked_ = 0;
+  bool on_path_ = false;  // target_ is a point of the planner's path
+  int blocked_ = 0;       // decisions the window has not let the robot drive as the plan would
 };
 
 }  // namespace pss
