@@ -854,20 +854,20 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
 
   // the robot's own motion bent towards the plan, within a period's accelerations, when the
   // dynamic window admits it
-  bool wants_to_drive = false;
+  bool may_unstick = false;
   if (params_.follow) {
     auto [v, omega] = desired(s, k);
     v = std::max(0.0, std::clamp(v, s.v - lim.acc_v * period, s.v + lim.acc_v * period));
     omega = std::clamp(omega, s.omega - lim.acc_omega * period, s.omega + lim.acc_omega * period);
     // (only towards a point of the planner's path: in line of sight of the robot, clear of the
     // map's obstacles grown by its radius)
-    wants_to_drive = v > 0.0 && on_path_ && params_.unstick_time > 0.0;
+    may_unstick = v > 0.0 && on_path_ && params_.unstick_time > 0.0;
     const bool free = window_.admissible(v, omega, lim.acc_v);
     if (free) blocked_ = 0;
     // the window has not let the robot drive (it braked, stood or turned on the spot) for
     // unstick_time while the plan's command drives on: that command (the real robot got through)
     const bool stuck = static_cast<double>(blocked_) * period >= params_.unstick_time - kStuckSlack;
-    if (free || (wants_to_drive && stuck)) {
+    if (free || (may_unstick && stuck)) {
       decision_ = {};
       decision_.v = v;
       decision_.omega = omega;
@@ -891,7 +891,7 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
     window_limits.v_max *= turn_slowing(error);
   }
   decision_ = window_.decide(s.v, s.omega, target_rf, window_limits);
-  blocked_ = wants_to_drive && decision_.v <= 0.0 ? blocked_ + 1 : 0;
+  blocked_ = may_unstick && decision_.v <= 0.0 ? blocked_ + 1 : 0;
   acc_ = {(decision_.v - s.v) / period, (decision_.omega - s.omega) / period};
   return acc_;
 }

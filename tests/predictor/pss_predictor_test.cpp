@@ -303,6 +303,7 @@ TEST(PssPredictor, KeepsItsSpeedIntoAGentleTurnAndTurnsOnTheSpotTowardsAGoalBehi
   const PredictedState turned = turns.predict(2.5);
   EXPECT_LT(std::hypot(turned.pose.x - 4.0, turned.pose.y - 2.0), 0.1);
   EXPECT_LT(std::abs(turned.pose.theta), 1.2);  // from pi, most of the way to the goal's 0
+  // and then drives: 0.3 m on by 5 s (0.51 m as measured; on the spot it would stay at 4.0)
   EXPECT_GT(turns.predict(5.0).pose.x, 4.3);
 }
 
