@@ -65,6 +65,8 @@ constexpr double kMostBeyondGoal = 2.0;
 // two positions of a standing robot further apart than this are a move, not jitter
 constexpr double kJitterMost = 0.3;   // m
 constexpr double kStuckSlack = 1e-9;  // s: decisions counted by their period, not rounded off
+// below this share of the speed the plan's command asks for, the window holds the robot back
+constexpr double kHeldBack = 0.5;
 constexpr double kMostSlowFrom = 80.0 * std::numbers::pi / 180.0;
 // the calibration's factor on the raw spread stays within these (a raw spread near 0, a robot
 // whose syncs never differ, would otherwise give any factor)
@@ -855,17 +857,22 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   // the robot's own motion bent towards the plan, within a period's accelerations, when the
   // dynamic window admits it
   bool may_unstick = false;
+  double want = 0.0;  // the speed the plan's command asks for, before a period's accelerations
   if (params_.follow) {
     auto [v, omega] = desired(s, k);
+    want = v;
     v = std::max(0.0, std::clamp(v, s.v - lim.acc_v * period, s.v + lim.acc_v * period));
     omega = std::clamp(omega, s.omega - lim.acc_omega * period, s.omega + lim.acc_omega * period);
     // (only towards a point of the planner's path: in line of sight of the robot, clear of the
     // map's obstacles grown by its radius)
     may_unstick = v > 0.0 && on_path_ && params_.unstick_time > 0.0;
     const bool free = window_.admissible(v, omega, lim.acc_v);
-    if (free) blocked_ = 0;
-    // the window has not let the robot drive (it braked, stood or turned on the spot) for
-    // unstick_time while the plan's command drives on: that command (the real robot got through)
+    // held back: going at less than half the plan's pace (a window that admits only a crawl,
+    // braking the robot and letting it on by turns, holds it up as surely as one that stops it)
+    if (free) blocked_ = may_unstick && v < kHeldBack * want ? blocked_ + 1 : 0;
+    // the window has held the robot back (braked it, stood it, turned it on the spot or let it
+    // only crawl) for unstick_time while the plan's command drives on: that command (the real
+    // robot got through)
     const bool stuck = static_cast<double>(blocked_) * period >= params_.unstick_time - kStuckSlack;
     if (free || (may_unstick && stuck)) {
       decision_ = {};
@@ -891,7 +898,7 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
     window_limits.v_max *= turn_slowing(error);
   }
   decision_ = window_.decide(s.v, s.omega, target_rf, window_limits);
-  blocked_ = may_unstick && decision_.v <= 0.0 ? blocked_ + 1 : 0;
+  blocked_ = may_unstick && decision_.v < kHeldBack * want ? blocked_ + 1 : 0;
   acc_ = {(decision_.v - s.v) / period, (decision_.omega - s.omega) / period};
   return acc_;
 }
