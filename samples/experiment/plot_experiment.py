@@ -52,12 +52,18 @@ def draw_map(ax, grid):
     ax.set_ylabel("y (m)")
 
 
+# the paper's trajectory figures, for those of their predictors that were scored
+FIGURES = [("extrapolation", "Figure 5: trajectory estimated by extrapolation"),
+           ("pss", "Figure 6: trajectory predicted by PSS")]
+
+
 def trajectories(folder, grid, run):
     truth, syncs = run["truth"], run["syncs"]
-    fig, axes = plt.subplots(2, 1, figsize=(12, 9))
-    for ax, name, title in zip(axes, ["extrapolation", "pss"],
-                               ["Figure 5: trajectory estimated by extrapolation",
-                                "Figure 6: trajectory predicted by PSS"]):
+    figures = [(name, title) for name, title in FIGURES if name in run]
+    if not figures:
+        return
+    fig, axes = plt.subplots(len(figures), 1, figsize=(12, 4.5 * len(figures)), squeeze=False)
+    for ax, (name, title) in zip(axes[:, 0], figures):
         draw_map(ax, grid)
         ax.plot([s["x"] for s in truth], [s["y"] for s in truth], color=COLOURS["true"], lw=1.2,
                 label=LABELS["true"])
@@ -88,15 +94,17 @@ def gap_closeup(folder, grid, run):
     k = max(range(len(syncs) - 1), key=lambda i: syncs[i + 1]["stamp"] - syncs[i]["stamp"])
     t0, t1 = syncs[k]["stamp"], syncs[k + 1]["stamp"]
     window = lambda rows, key: [r for r in rows if t0 <= r[key] < t1]
-    seg = {"true": window(truth, "t"), "extrapolation": window(run["extrapolation"], "t"),
-           "pss": window(run["pss"], "t")}
+    seg = {"true": window(truth, "t")}
+    for name, _ in FIGURES:
+        if name in run:
+            seg[name] = window(run[name], "t")
     xs = [r["x"] for rows in seg.values() for r in rows]
     ys = [r["y"] for rows in seg.values() for r in rows]
     if not xs:
         return
     pad = 1.5
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.8))
-    for ax, name in zip(axes, ["true", "extrapolation", "pss"]):
+    fig, axes = plt.subplots(1, len(seg), figsize=(13.0 * len(seg) / 3, 4.8), squeeze=False)
+    for ax, name in zip(axes[0], seg):
         draw_map(ax, grid)
         rows = seg[name]
         ax.plot([r["x"] for r in rows], [r["y"] for r in rows], color=COLOURS[name], lw=2)

@@ -212,6 +212,28 @@ TEST_F(ImportedRoom, EvaluateScoresEveryRunAsPssPredictReplaysIt) {
   EXPECT_TRUE(fs::exists(dir / "results.md"));
 }
 
+TEST_F(ImportedRoom, EvaluatePlotsWhicheverPredictorsItScores) {
+  // the figures show the predictors scored: PSS alone (no extrapolation to draw beside it) plots
+  // as well as the three; without matplotlib pss warns and writes no figure
+  // (pss runs Debian's interpreter, for which python3-matplotlib is installed, when there is one)
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  if (std::system((python + " -c 'import matplotlib' 2>/dev/null").c_str()) != 0)
+    GTEST_SKIP() << "python3 without matplotlib (scripts/setup.sh installs it)";
+  for (const std::string predictors : {"pss", "pursuit,pss,extrapolation"}) {
+    const fs::path dir = dir_.parent_path() / ("plotted-" + std::to_string(predictors.size()));
+    fs::remove_all(dir);
+    fs::copy(dir_, dir, fs::copy_options::recursive);
+    const auto r = run_pss("evaluate --world " + (dir / "map.yaml").string() + " --runs " +
+                           dir.string() + " --predictors " + predictors);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("Traceback"), std::string::npos) << predictors << ": " << r.err;
+    EXPECT_EQ(r.err.find("warning"), std::string::npos) << predictors << ": " << r.err;
+    for (const char* png : {"trajectories.png", "gap_closeup.png", "displacement_by_gap.png",
+                            "displacement_by_distance.png"})
+      EXPECT_GT(fs::file_size(dir / png), 1000u) << predictors << ": " << png;
+  }
+}
+
 TEST_F(ImportedRoom, AScaledLogIsTheSameRobotInALargerBuilding) {
   // scripts/scale_carmen_log.sh (a large map to measure at scale): every distance 3 times as
   // long, the times the same
