@@ -89,10 +89,21 @@ constexpr double kGoalInSight = 0.1;  // m
 
 }  // namespace
 
+SpeedProfile::Seen SpeedProfile::seen(const SyncMessage& m) {
+  return {m.stamp,
+          m.pose.x,
+          m.pose.y,
+          std::abs(m.v),
+          std::abs(m.omega),
+          m.pose.theta,
+          m.omega,
+          distance_to_goal(m),
+          m.goal ? m.goal->x() : m.pose.x,
+          m.goal ? m.goal->y() : m.pose.y};
+}
+
 void SpeedProfile::add(const SyncMessage& m) {
-  syncs_.push_back({m.stamp, m.pose.x, m.pose.y, std::abs(m.v), std::abs(m.omega), m.pose.theta,
-                    m.omega, distance_to_goal(m), m.goal ? m.goal->x() : m.pose.x,
-                    m.goal ? m.goal->y() : m.pose.y});
+  syncs_.push_back(seen(m));
   if (syncs_.size() > history_) syncs_.pop_front();
 }
 
@@ -136,17 +147,30 @@ double SpeedProfile::expected_travel(double v0, double dt, double cruise, double
   return cruise * dt - (v0 - cruise) * tau * std::expm1(-dt / tau);
 }
 
-SpeedProfile::Start SpeedProfile::start_of(double v, double to_goal, const PssParams& p) {
-  if (v >= p.driving_speed) return Start::driving;
-  return std::isfinite(to_goal) && to_goal > kJitterMost ? Start::held_up : Start::standing;
+SpeedProfile::Start SpeedProfile::start_of(const Seen& a, const Seen* before, const PssParams& p) {
+  const auto held = [&](const Seen& s) {
+    return s.v < p.driving_speed && std::isfinite(s.to_goal) && s.to_goal > kJitterMost;
+  };
+  if (a.v >= p.driving_speed) return Start::driving;
+  if (!held(a)) return Start::standing;
+  const bool since =
+      before != nullptr && held(*before) &&
+      std::hypot(a.x - before->x, a.y - before->y) <= kJitterMost &&
+      std::hypot(a.goal_x - before->goal_x, a.goal_y - before->goal_y) <= kJitterMost;
+  return since ? Start::stuck : Start::held_up;
 }
 
-SpeedProfile::Start SpeedProfile::start_of(const SyncMessage& m, const PssParams& p) {
-  return start_of(std::abs(m.v), distance_to_goal(m), p);
+SpeedProfile::Start SpeedProfile::start_at(std::size_t i, const PssParams& p) const {
+  return start_of(syncs_[i], i > 0 ? &syncs_[i - 1] : nullptr, p);
 }
 
-SpeedProfile::Start SpeedProfile::start_of(const Seen& a, const PssParams& p) {
-  return start_of(a.v, a.to_goal, p);
+SpeedProfile::Start SpeedProfile::start_of(const SyncMessage& m, const PssParams& p) const {
+  const Seen a = seen(m);
+  // the sync before it: the newest one stamped earlier
+  const Seen* before = nullptr;
+  for (auto it = syncs_.rbegin(); it != syncs_.rend() && before == nullptr; ++it)
+    if (it->stamp < m.stamp) before = &*it;
+  return start_of(a, before, p);
 }
 
 double SpeedProfile::held_travel(const Seen& a, double dt, double cruise, double tau) {
@@ -154,17 +178,29 @@ double SpeedProfile::held_travel(const Seen& a, double dt, double cruise, double
   return std::min(expected_travel(a.v, dt, cruise, tau), a.to_goal);
 }
 
-double SpeedProfile::persistence(bool held, double cruise, double fallback,
+bool SpeedProfile::held(Start start) {
+  return start == Start::held_up || start == Start::stuck;
+}
+
+bool SpeedProfile::starts_as(std::size_t i, std::optional<Start> start, const PssParams& p) const {
+  const Start s = start_at(i, p);
+  return start ? s == *start : held(s);
+}
+
+double SpeedProfile::persistence(std::optional<Start> start, double cruise, double fallback,
                                  const PssParams& p) const {
-  // the pairs of consecutive syncs that drive at both ends, or whose first is held up
-  const auto counts = [&](const Seen& a, const Seen& b) {
+  // the pairs of consecutive syncs that drive at both ends, or whose first starts as `start`
+  // (none: held up or stuck)
+  const bool driving = start == Start::driving;
+  const auto counts = [&](std::size_t i) {
+    const Seen& a = syncs_[i - 1];
+    const Seen& b = syncs_[i];
     const double dt = b.stamp - a.stamp;
     if (!(dt > 0.0) || dt > kPersistenceGap) return false;
-    return held ? start_of(a, p) == Start::held_up
-                : a.v >= p.driving_speed && b.v >= p.driving_speed;
+    return driving ? a.v >= p.driving_speed && b.v >= p.driving_speed : starts_as(i - 1, start, p);
   };
   std::size_t pairs = 0;
-  for (std::size_t i = 1; i < syncs_.size(); ++i) pairs += counts(syncs_[i - 1], syncs_[i]);
+  for (std::size_t i = 1; i < syncs_.size(); ++i) pairs += counts(i);
   if (pairs < p.min_samples) return fallback;
   // the candidate that predicts their mean speeds best
   double best = fallback, best_error = std::numeric_limits<double>::infinity();
@@ -173,7 +209,7 @@ double SpeedProfile::persistence(bool held, double cruise, double fallback,
     for (std::size_t i = 1; i < syncs_.size(); ++i) {
       const Seen& a = syncs_[i - 1];
       const Seen& b = syncs_[i];
-      if (!counts(a, b)) continue;
+      if (!counts(i)) continue;
       const double dt = b.stamp - a.stamp;
       const double expected =
           held ? held_travel(a, dt, cruise, tau) : expected_travel(a.v, dt, cruise, tau);
@@ -189,26 +225,38 @@ double SpeedProfile::persistence(bool held, double cruise, double fallback,
 }
 
 double SpeedProfile::speed_persistence(double cruise, double fallback, const PssParams& p) const {
-  return persistence(false, cruise, fallback, p);
+  return persistence(Start::driving, cruise, fallback, p);
 }
 
 double SpeedProfile::hold_persistence(double cruise, double fallback, const PssParams& p) const {
-  return persistence(true, cruise, fallback, p);
+  return persistence(std::nullopt, cruise, fallback, p);
+}
+
+double SpeedProfile::hold_persistence(Start start, double cruise, double fallback,
+                                      const PssParams& p) const {
+  return persistence(start, cruise, hold_persistence(cruise, fallback, p), p);
 }
 
 double SpeedProfile::travel_residual(Start start, double cruise, double tau,
                                      const PssParams& p) const {
+  // (a held-up or stuck start whose kind the stream has shown too little of: both kinds')
   double sum = 0.0;
   std::size_t n = 0;
+  std::optional<Start> kind = start;
+  if (held(start)) {
+    std::size_t own = 0;
+    for (std::size_t i = 1; i < syncs_.size(); ++i) own += start_at(i - 1, p) == start;
+    if (own < p.min_samples) kind.reset();
+  }
   for (std::size_t i = 1; i < syncs_.size(); ++i) {
     const Seen& a = syncs_[i - 1];
     const Seen& b = syncs_[i];
     const double dt = b.stamp - a.stamp;
-    if (start_of(a, p) != start || !(dt > 0.0) || dt > kPersistenceGap) continue;
+    if (!starts_as(i - 1, kind, p) || !(dt > 0.0) || dt > kPersistenceGap) continue;
     // a robot standing at its goal (or without one) is expected to stay
     const double expected = start == Start::standing  ? 0.0
-                            : start == Start::held_up ? held_travel(a, dt, cruise, tau)
-                                                      : expected_travel(a.v, dt, cruise, tau);
+                            : start == Start::driving ? expected_travel(a.v, dt, cruise, tau)
+                                                      : held_travel(a, dt, cruise, tau);
     const double r = (std::hypot(b.x - a.x, b.y - a.y) - expected) / dt;
     sum += r * r;
     ++n;
@@ -743,11 +791,12 @@ void PssPredictor::begin(const SyncMessage& m) {
     if (departure_) departure_heading_ = m.pose.theta + m.omega * departure_->turn;
   }
   // standing away from its goal (held up, or turning towards it): it gets going as the stream
-  // has shown held-up robots getting going (classified as the profile classifies the syncs it
-  // learns from)
-  const SpeedProfile::Start start = SpeedProfile::start_of(m, params_);
-  if (start == SpeedProfile::Start::held_up && params_.speed_time <= 0.0)
-    speed_time_ = profile_.hold_persistence(cruise_, speed_time_, params_);
+  // has shown robots held up as it is (just held up, or stuck since the sync before) getting
+  // going (classified as the profile classifies the syncs it learns from)
+  const SpeedProfile::Start start = profile_.start_of(m, params_);
+  if ((start == SpeedProfile::Start::held_up || start == SpeedProfile::Start::stuck) &&
+      params_.speed_time <= 0.0)
+    speed_time_ = profile_.hold_persistence(start, cruise_, speed_time_, params_);
   residual_ = profile_.travel_residual(start, cruise_, speed_time_, params_);
   // no goal: keep the sync's heading at the sync's speed
   if (!goal_) {

@@ -495,6 +495,63 @@ TEST(SpeedProfile, LearnsHowSoonAHeldUpRobotGetsGoing) {
               0.25 * 0.25 / 8.0, 1e-12);  // the model's travel in 6 s at tau = 1e9 s: 9e-9 m
 }
 
+// Just held up, the robot got going (2.5 m on by the next sync, as in held_up(8, 2.5)); then
+// held up at x = 22 for good, a sync every 6 s.
+std::vector<SyncMessage> held_up_then_stuck() {
+  auto stream = held_up(8, 2.5);  // x = 2 .. 19.5, stamps 0 .. 42
+  for (int i = 0; i < 6; ++i)
+    stream.push_back(
+        sync_at(48.0 + 6.0 * i, {22.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(52.0, 2.0)));
+  return stream;
+}
+
+TEST(SpeedProfile, TellsARobotHeldUpSinceTheSyncBeforeFromOneJustHeldUp) {
+  PssParams params;
+  SpeedProfile profile;
+  const auto stream = held_up_then_stuck();
+  for (const auto& m : stream) profile.add(m);
+  using Start = SpeedProfile::Start;
+  // held at x = 22 since the sync before: stuck; the first there, and one elsewhere: just held up
+  EXPECT_EQ(profile.start_of(sync_at(84.0, {22.1, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(52.0, 2.0)),
+                             params),
+            Start::stuck);
+  EXPECT_EQ(profile.start_of(stream[8], params), Start::held_up);
+  EXPECT_EQ(profile.start_of(sync_at(84.0, {25.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(55.0, 2.0)),
+                             params),
+            Start::held_up);
+  // (a new goal where it stood: just held up, it may be turning towards it)
+  EXPECT_EQ(profile.start_of(sync_at(84.0, {22.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(22.0, 9.0)),
+                             params),
+            Start::held_up);
+  // stuck, it stayed (four pairs); just held up, it got going in about a second (eight pairs
+  // 2.5 m on, 1 s, and one that stayed, the first at x = 22: 1.5 s predicts them best); all
+  // held-up pairs alike, the five that stayed pull the time constant to 4 s
+  EXPECT_GE(profile.hold_persistence(Start::stuck, 0.5, 4.0, params), 1e9);
+  EXPECT_DOUBLE_EQ(profile.hold_persistence(Start::held_up, 0.5, 4.0, params), 1.5);
+  EXPECT_DOUBLE_EQ(profile.hold_persistence(0.5, 4.0, params), 4.0);
+  // too few pairs of its own (here none stuck): all held-up pairs'
+  SpeedProfile going;
+  for (const auto& m : held_up(8, 2.5)) going.add(m);
+  EXPECT_DOUBLE_EQ(going.hold_persistence(Start::stuck, 0.5, 4.0, params),
+                   going.hold_persistence(0.5, 4.0, params));
+  // the travel residual too: the stuck pairs stayed, as the model has them (the default doubt
+  // as a fifth pair)
+  EXPECT_NEAR(profile.travel_residual(Start::stuck, 0.5, 1e9, params), 0.25 * 0.25 / 5.0, 1e-12);
+}
+
+TEST(PssPredictor, ARobotStuckSinceTheSyncBeforeStaysWhereOneJustHeldUpGetsGoing) {
+  const auto world = test::box_room(60.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  PssPredictor p(*world, planner);
+  for (const auto& m : held_up_then_stuck()) p.sync(m);
+  // 0.05 m: the window's first decisions before the speed model's (zero) speed holds it
+  EXPECT_LT(std::abs(p.predict(84.0).pose.x - 22.0), 0.05);
+  // held up at a new place: on its way, as just held-up robots were (2.5 m by the next sync,
+  // less the acceleration the speed model does not know)
+  p.sync(sync_at(84.0, {25.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(55.0, 2.0)));
+  EXPECT_GT(p.predict(90.0).pose.x - 25.0, 2.0);
+}
+
 TEST(PssPredictor, AHeldUpRobotStaysWhereTheStreamShowsHeldUpRobotsStaying) {
   const auto world = test::box_room(60.0f, 4.0f);
   const ValueIterationPlanner planner(*world);

@@ -34,13 +34,15 @@
 // relaxes to the cruise speed with the time constant that best predicts, over the pairs of
 // consecutive syncs that drive, their mean speed between them (for a sync held up — standing
 // away from its goal, blocked or turning towards it — the one that best predicts how far held-up
-// syncs had got by the next: a robot stuck behind an obstacle stays); a robot faster than its data
-// sheet (a sync shows it) is simulated at its own speed. Until the stream has shown the robot
-// driving, half the data sheet's speed is assumed. How tightly the robot holds to the plan — a
-// robot that cuts across open halls, or one that keeps to the shortest path — is the look-ahead
-// it is steered with: each of `lookahead_candidates` is rolled out (a shadow rollout) from every
-// sync to the next, and the one whose rollouts came nearest the next syncs over the last
-// `lookahead_pairs` pairs (each weighted by its time apart) steers the rollout from a sync;
+// syncs had got by the next, those just held up and those held up at the same place since the
+// sync before apart: a robot stuck behind an obstacle stays, one just stopped may be turning
+// towards its goal); a robot faster than its data sheet (a sync shows it) is simulated at its
+// own speed. Until the stream has shown the robot driving, half the data sheet's speed is
+// assumed. How tightly the robot holds to the plan — a robot that cuts across open halls, or one
+// that keeps to the shortest path — is the look-ahead it is steered with: each of
+// `lookahead_candidates` is rolled out (a shadow rollout) from every sync to the next, and the
+// one whose rollouts came nearest the next syncs over the last `lookahead_pairs` pairs (each
+// weighted by its time apart) steers the rollout from a sync;
 // `follow_lookahead` until `lookahead_min_pairs` pairs have been seen.
 //
 // Uncertainty (enable_spread): an ensemble of rollouts with the paper's sensor noise and
@@ -170,26 +172,35 @@ class SpeedProfile {
   double top_speed() const;
   double top_turn_rate() const;
 
+  // How a sync starts: driving, standing at its goal (or without one), held up (standing farther
+  // than 0.3 m from its goal), or stuck: held up where the sync before it (the newest of the
+  // profile's stamped earlier) was held up too, no farther than 0.3 m away and with a goal no
+  // farther than that from its own (it has not got going since: a robot blocked for good, where
+  // one just stopped may be turning towards a new goal).
+  enum class Start { driving, standing, held_up, stuck };
+  Start start_of(const SyncMessage& m, const PssParams& p) const;
+
   // The time constant tau of v(t) = cruise + (v_sync - cruise) exp(-t / tau) that best predicts
   // the mean speed between consecutive syncs (their distance over their time apart), over the
   // pairs that drive at both ends; `fallback` until there are min_samples of them.
   double speed_persistence(double cruise, double fallback, const PssParams& p) const;
-  // The same over the pairs whose first sync is held up (stands farther than 0.3 m from its goal:
-  // blocked, or turning towards it), the model's travel no farther than the goal: how soon such a
-  // robot gets going (a candidate of 1e9 s: it stays); `fallback` until there are min_samples of
-  // them.
+  // The same over the pairs whose first sync is held up or stuck (stands farther than 0.3 m from
+  // its goal: blocked, or turning towards it), the model's travel no farther than the goal: how
+  // soon such a robot gets going (a candidate of 1e9 s: it stays); `fallback` until there are
+  // min_samples of them.
   double hold_persistence(double cruise, double fallback, const PssParams& p) const;
-
-  // How a sync starts: driving, standing at its goal (or without one), or held up (standing
-  // farther than 0.3 m from its goal).
-  enum class Start { driving, standing, held_up };
-  static Start start_of(const SyncMessage& m, const PssParams& p);
+  // The same over the pairs whose first sync starts as `start` (held_up: just held up; stuck:
+  // held up since the sync before): a robot that has not got going by a sync is less likely to
+  // get going by the next; the held-up pairs of both kinds until there are min_samples of its
+  // own.
+  double hold_persistence(Start start, double cruise, double fallback, const PssParams& p) const;
 
   // How wrong that speed model is about the distance travelled: the mean of (residual / time
   // apart)^2 over consecutive pairs whose first sync starts as `start` (one standing at its goal
   // is expected to stay), m^2/s^2, with one pair of the default doubt, (cruise / 2)^2, among them
   // (a stream whose standing robot always stayed has not shown that it never leaves); that doubt
-  // until there are min_samples.
+  // until there are min_samples. A held-up or stuck start: the pairs of both kinds until there
+  // are min_samples of its own.
   double travel_residual(Start start, double cruise, double tau, const PssParams& p) const;
 
   // How far from a goal it reached a robot is, over the consecutive pairs whose first sync
@@ -226,14 +237,22 @@ class SpeedProfile {
     double to_goal;                // m from the goal (infinite without one)
     double goal_x, goal_y;         // the goal (the position itself without one)
   };
+  static Seen seen(const SyncMessage& m);
   // the distance the speed model expects in dt from speed v0
   static double expected_travel(double v0, double dt, double cruise, double tau);
-  static Start start_of(double v, double to_goal, const PssParams& p);
-  static Start start_of(const Seen& a, const PssParams& p);
+  // how `a` starts, the sync before it `before` (none: it is the first)
+  static Start start_of(const Seen& a, const Seen* before, const PssParams& p);
+  // how syncs_[i] starts
+  Start start_at(std::size_t i, const PssParams& p) const;
   // expected_travel from a held-up sync, no farther than its goal
   static double held_travel(const Seen& a, double dt, double cruise, double tau);
-  // speed_persistence (held: hold_persistence)
-  double persistence(bool held, double cruise, double fallback, const PssParams& p) const;
+  static bool held(Start start);  // held up or stuck
+  // whether syncs_[i] starts as `start` (none: held up or stuck)
+  bool starts_as(std::size_t i, std::optional<Start> start, const PssParams& p) const;
+  // over the pairs that drive at both ends (start: driving) or whose first starts as `start`
+  // (none: held up or stuck)
+  double persistence(std::optional<Start> start, double cruise, double fallback,
+                     const PssParams& p) const;
   std::size_t history_;
   std::deque<Seen> syncs_;  // the most recent syncs
 };
