@@ -65,8 +65,6 @@ constexpr double kMostBeyondGoal = 2.0;
 // two positions of a standing robot further apart than this are a move, not jitter
 constexpr double kJitterMost = 0.3;   // m
 constexpr double kStuckSlack = 1e-9;  // s: decisions counted by their period, not rounded off
-// below this share of the speed the plan's command asks for, the window holds the robot back
-constexpr double kHeldBack = 0.5;
 constexpr double kMostSlowFrom = 80.0 * std::numbers::pi / 180.0;
 // the calibration's factor on the raw spread stays within these (a raw spread near 0, a robot
 // whose syncs never differ, would otherwise give any factor)
@@ -99,12 +97,19 @@ SpeedProfile::Seen SpeedProfile::seen(const SyncMessage& m) {
           m.omega,
           distance_to_goal(m),
           m.goal ? m.goal->x() : m.pose.x,
-          m.goal ? m.goal->y() : m.pose.y};
+          m.goal ? m.goal->y() : m.pose.y,
+          std::nullopt};
 }
 
 void SpeedProfile::add(const SyncMessage& m) {
-  syncs_.push_back(seen(m));
+  Seen s = seen(m);
+  if (!syncs_.empty()) s.before = before_of(syncs_.back());
+  syncs_.push_back(s);
   if (syncs_.size() > history_) syncs_.pop_front();
+}
+
+SpeedProfile::Before SpeedProfile::before_of(const Seen& s) {
+  return {s.v, s.to_goal, s.x, s.y, s.goal_x, s.goal_y};
 }
 
 double SpeedProfile::cruise_speed(const DriveLimits& limits, const PssParams& p) const {
@@ -147,30 +152,35 @@ double SpeedProfile::expected_travel(double v0, double dt, double cruise, double
   return cruise * dt - (v0 - cruise) * tau * std::expm1(-dt / tau);
 }
 
-SpeedProfile::Start SpeedProfile::start_of(const Seen& a, const Seen* before, const PssParams& p) {
-  const auto held = [&](const Seen& s) {
-    return s.v < p.driving_speed && std::isfinite(s.to_goal) && s.to_goal > kJitterMost;
+SpeedProfile::Start SpeedProfile::start_of(const Seen& a, const PssParams& p) {
+  const auto held = [&](double v, double to_goal) {
+    return v < p.driving_speed && std::isfinite(to_goal) && to_goal > kJitterMost;
   };
   if (a.v >= p.driving_speed) return Start::driving;
-  if (!held(a)) return Start::standing;
-  const bool since =
-      before != nullptr && held(*before) &&
-      std::hypot(a.x - before->x, a.y - before->y) <= kJitterMost &&
-      std::hypot(a.goal_x - before->goal_x, a.goal_y - before->goal_y) <= kJitterMost;
+  if (!held(a.v, a.to_goal)) return Start::standing;
+  const auto& b = a.before;
+  const bool since = b && held(b->v, b->to_goal) &&
+                     std::hypot(a.x - b->x, a.y - b->y) <= kJitterMost &&
+                     std::hypot(a.goal_x - b->goal_x, a.goal_y - b->goal_y) <= kJitterMost;
   return since ? Start::stuck : Start::held_up;
 }
 
 SpeedProfile::Start SpeedProfile::start_at(std::size_t i, const PssParams& p) const {
-  return start_of(syncs_[i], i > 0 ? &syncs_[i - 1] : nullptr, p);
+  return start_of(syncs_[i], p);
 }
 
 SpeedProfile::Start SpeedProfile::start_of(const SyncMessage& m, const PssParams& p) const {
-  const Seen a = seen(m);
-  // the sync before it: the newest one stamped earlier
-  const Seen* before = nullptr;
-  for (auto it = syncs_.rbegin(); it != syncs_.rend() && before == nullptr; ++it)
-    if (it->stamp < m.stamp) before = &*it;
-  return start_of(a, before, p);
+  // as the profile learned it (the newest sync of that stamp), or, not learned, after the
+  // newest sync stamped earlier
+  for (auto it = syncs_.rbegin(); it != syncs_.rend(); ++it)
+    if (it->stamp == m.stamp) return start_of(*it, p);
+  Seen a = seen(m);
+  for (auto it = syncs_.rbegin(); it != syncs_.rend(); ++it)
+    if (it->stamp < m.stamp) {
+      a.before = before_of(*it);
+      break;
+    }
+  return start_of(a, p);
 }
 
 double SpeedProfile::held_travel(const Seen& a, double dt, double cruise, double tau) {
@@ -212,7 +222,7 @@ double SpeedProfile::persistence(std::optional<Start> start, double cruise, doub
       if (!counts(i)) continue;
       const double dt = b.stamp - a.stamp;
       const double expected =
-          held ? held_travel(a, dt, cruise, tau) : expected_travel(a.v, dt, cruise, tau);
+          driving ? expected_travel(a.v, dt, cruise, tau) : held_travel(a, dt, cruise, tau);
       const double r = (std::hypot(b.x - a.x, b.y - a.y) - expected) / dt;
       error += r * r;
     }
@@ -234,7 +244,8 @@ double SpeedProfile::hold_persistence(double cruise, double fallback, const PssP
 
 double SpeedProfile::hold_persistence(Start start, double cruise, double fallback,
                                       const PssParams& p) const {
-  return persistence(start, cruise, hold_persistence(cruise, fallback, p), p);
+  const double own = persistence(start, cruise, std::numeric_limits<double>::quiet_NaN(), p);
+  return std::isnan(own) ? hold_persistence(cruise, fallback, p) : own;
 }
 
 double SpeedProfile::travel_residual(Start start, double cruise, double tau,
@@ -245,7 +256,10 @@ double SpeedProfile::travel_residual(Start start, double cruise, double tau,
   std::optional<Start> kind = start;
   if (held(start)) {
     std::size_t own = 0;
-    for (std::size_t i = 1; i < syncs_.size(); ++i) own += start_at(i - 1, p) == start;
+    for (std::size_t i = 1; i < syncs_.size(); ++i) {
+      const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
+      own += start_at(i - 1, p) == start && dt > 0.0 && dt <= kPersistenceGap;
+    }
     if (own < p.min_samples) kind.reset();
   }
   for (std::size_t i = 1; i < syncs_.size(); ++i) {
@@ -906,22 +920,17 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
   // the robot's own motion bent towards the plan, within a period's accelerations, when the
   // dynamic window admits it
   bool may_unstick = false;
-  double want = 0.0;  // the speed the plan's command asks for, before a period's accelerations
   if (params_.follow) {
     auto [v, omega] = desired(s, k);
-    want = v;
     v = std::max(0.0, std::clamp(v, s.v - lim.acc_v * period, s.v + lim.acc_v * period));
     omega = std::clamp(omega, s.omega - lim.acc_omega * period, s.omega + lim.acc_omega * period);
     // (only towards a point of the planner's path: in line of sight of the robot, clear of the
     // map's obstacles grown by its radius)
     may_unstick = v > 0.0 && on_path_ && params_.unstick_time > 0.0;
     const bool free = window_.admissible(v, omega, lim.acc_v);
-    // held back: going at less than half the plan's pace (a window that admits only a crawl,
-    // braking the robot and letting it on by turns, holds it up as surely as one that stops it)
-    if (free) blocked_ = may_unstick && v < kHeldBack * want ? blocked_ + 1 : 0;
-    // the window has held the robot back (braked it, stood it, turned it on the spot or let it
-    // only crawl) for unstick_time while the plan's command drives on: that command (the real
-    // robot got through)
+    if (free) blocked_ = 0;
+    // the window has not let the robot drive (it braked, stood or turned on the spot) for
+    // unstick_time while the plan's command drives on: that command (the real robot got through)
     const bool stuck = static_cast<double>(blocked_) * period >= params_.unstick_time - kStuckSlack;
     if (free || (may_unstick && stuck)) {
       decision_ = {};
@@ -947,7 +956,7 @@ Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {
     window_limits.v_max *= turn_slowing(error);
   }
   decision_ = window_.decide(s.v, s.omega, target_rf, window_limits);
-  blocked_ = may_unstick && decision_.v < kHeldBack * want ? blocked_ + 1 : 0;
+  blocked_ = may_unstick && decision_.v <= 0.0 ? blocked_ + 1 : 0;
   acc_ = {(decision_.v - s.v) / period, (decision_.omega - s.omega) / period};
   return acc_;
 }

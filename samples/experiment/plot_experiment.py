@@ -4,8 +4,10 @@
 usage: plot_experiment.py DIR
 
 Reads DIR/results.json, DIR/map.yaml (+ its PGM) and DIR/runs/0/*.jsonl; writes
-DIR/trajectories.png (Figures 5 and 6), DIR/gap_closeup.png (Figure 7),
-DIR/displacement_by_gap.png (Figure 9) and DIR/displacement_by_distance.png (Figure 10).
+DIR/trajectories.png (Figures 5 and 6: extrapolation's and PSS's trajectories, those of the two
+that were scored; none when neither was), DIR/gap_closeup.png (Figure 7: the truth and those
+two over the longest gap), DIR/displacement_by_gap.png (Figure 9) and
+DIR/displacement_by_distance.png (Figure 10), these two with every predictor scored.
 """
 import json
 import os
@@ -60,7 +62,10 @@ FIGURES = [("extrapolation", "Figure 5: trajectory estimated by extrapolation"),
 def trajectories(folder, grid, run):
     truth, syncs = run["truth"], run["syncs"]
     figures = [(name, title) for name, title in FIGURES if name in run]
+    stale = os.path.join(folder, "trajectories.png")
     if not figures:
+        if os.path.exists(stale):
+            os.remove(stale)  # (of an earlier scoring, not of this one)
         return
     fig, axes = plt.subplots(len(figures), 1, figsize=(12, 4.5 * len(figures)), squeeze=False)
     for ax, (name, title) in zip(axes[:, 0], figures):

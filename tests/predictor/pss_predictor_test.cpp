@@ -258,30 +258,6 @@ TEST(PssPredictor, ARolloutHeldInPlaceByTheWindowGoesOnAlongThePlan) {
   EXPECT_GT(closest, world->robot().radius);
 }
 
-TEST(PssPredictor, ARolloutTheWindowLetsOnlyCrawlGoesOnAlongThePlanToo) {
-  // the same door, come at off its axis and turned a little: the window brakes the robot before
-  // the jamb and lets it on at a crawl by turns (a quarter of its speed admitted, half refused),
-  // which held it up as long as a stop would, for good, while the real robot drove through
-  std::vector<Box2> boxes;
-  const auto world = corridor_with_door(0.64, boxes);
-  const ValueIterationPlanner planner(*world);
-  PssPredictor p(*world, planner);
-  p.sync(sync_at(0.0, {1.0, -0.15, 0.1}, 0.3, 0.0, Eigen::Vector2d(9.0, 0.0)));
-  double held = 0.0, closest = std::numeric_limits<double>::infinity();
-  bool through = false;
-  for (double t = 0.05; t <= 40.0; t += 0.05) {
-    const PredictedState s = p.predict(t);
-    closest = std::min(closest, clearance(s.pose, boxes));
-    through = through || s.pose.x > 5.4;
-    if (!through && s.v < 0.15) held += 0.05;  // slower than half the sync's speed
-  }
-  EXPECT_TRUE(through);
-  // held back for unstick_time (1 s) and no more than the decisions that notice it and braking
-  // from 0.3 m/s add (0.8 s as measured; counting only stops, the crawl held it 2.05 s)
-  EXPECT_LT(held, 1.3);
-  EXPECT_GT(closest, world->robot().radius);  // the B21 itself touched nothing
-}
-
 TEST(PssPredictor, NeverGoesOnThroughAWallTheWindowStopsItBefore) {
   // a door narrower than the B21 (0.4 m, the robot 0.52 m across) and a wall without one: the
   // planner has no path to the goal beyond, the rollout heads for the goal itself and the window
@@ -475,6 +451,28 @@ std::vector<SyncMessage> held_up(int n, double gets_going) {
     x += gets_going;
   }
   return stream;
+}
+
+TEST(SpeedProfile, ADrivingRobotsGoalsNearerThanItsTravelDoNotCapItsPersistence) {
+  // a robot driving on at 0.2 m/s past goals 1 m ahead (waypoints): 1.2 m on by each next sync,
+  // as its own speed kept for good predicts (the goal caps only a held-up robot's travel)
+  PssParams params;
+  SpeedProfile profile;
+  for (int i = 0; i < 8; ++i)
+    profile.add(
+        sync_at(6.0 * i, {1.2 * i, 2.0, 0.0}, 0.2, 0.0, Eigen::Vector2d(1.2 * i + 1.0, 2.0)));
+  EXPECT_GE(profile.speed_persistence(0.5, 4.0, params), 1e9);
+}
+
+TEST(SpeedProfile, ASyncStaysStuckWhenTheOneBeforeItLeavesTheHistory) {
+  // held up at one place for good, a history of 4: the oldest kept is stuck as it was learned
+  PssParams params;
+  SpeedProfile profile(4);
+  for (const auto& m : held_up(8, 0.0)) profile.add(m);
+  for (const auto& m : held_up(8, 0.0)) {
+    if (m.stamp < 24.0) continue;
+    EXPECT_EQ(profile.start_of(m, params), SpeedProfile::Start::stuck) << m.stamp;
+  }
 }
 
 TEST(SpeedProfile, LearnsHowSoonAHeldUpRobotGetsGoing) {

@@ -18,10 +18,9 @@
 // stopping at the goal allows. That command is taken when the dynamic window admits it (the robot
 // cannot reach an obstacle of its simulated sensor readings within a period and can stop before
 // one); otherwise the dynamic window's objective G = sigma(alpha heading + beta dist + gamma vel)
-// chooses among the admissible velocities, as in the paper. A window that has held the robot
-// back (braked it, stood it, turned it on the spot or let it go at less than half the command's
-// speed, by turns braking it and letting it crawl on) for unstick_time while the command towards
-// a point of the planner's path drives on (a door narrower than the footprint and its safety
+// chooses among the admissible velocities, as in the paper. A window that has not let the robot
+// drive (it braked, stood or turned on the spot) for unstick_time while the command towards a
+// point of the planner's path drives on (a door narrower than the footprint and its safety
 // margin, a passage the map's noise narrows: the real robot got through) gives way to that
 // command until it admits one again; never towards a goal the planner has no path to, nor along
 // a departure's ray. Without a goal it keeps the sync's heading and speed, the window slowing it
@@ -120,9 +119,8 @@ struct PssParams {
   std::size_t lookahead_min_pairs = 32;  // before these, follow_lookahead (a short run's few
                                          // pairs choose by chance)
   double speed_time = 0.0;  // s: the sync's speed relaxes to the cruise speed; 0: learned
-  // s: once the dynamic window has held the robot back (stopped it or let it go at less than
-  // half the speed) this long while the command towards a point of the planner's path would
-  // drive on, it takes that command (0: never)
+  // s: once the dynamic window has not let the robot drive this long while the command towards
+  // a point of the planner's path would, it takes that command (0: never)
   double unstick_time = 1.0;
   // learning from the sync stream
   double speed_percentile = 0.5;        // of |v| over the syncs that drive: the cruise speed
@@ -231,17 +229,24 @@ class SpeedProfile {
   double position_jitter(const PssParams& p) const;
 
  private:
+  // the sync before one, as it was learned (its start does not change when that one leaves the
+  // history)
+  struct Before {
+    double v, to_goal, x, y, goal_x, goal_y;
+  };
   struct Seen {
     double stamp, x, y, v, omega;  // |v| and |omega|
     double theta, turn;            // the heading and the signed turn rate
     double to_goal;                // m from the goal (infinite without one)
     double goal_x, goal_y;         // the goal (the position itself without one)
+    std::optional<Before> before;  // none: the first the profile learned
   };
   static Seen seen(const SyncMessage& m);
+  static Before before_of(const Seen& s);
   // the distance the speed model expects in dt from speed v0
   static double expected_travel(double v0, double dt, double cruise, double tau);
-  // how `a` starts, the sync before it `before` (none: it is the first)
-  static Start start_of(const Seen& a, const Seen* before, const PssParams& p);
+  // how `a` starts (after a.before)
+  static Start start_of(const Seen& a, const PssParams& p);
   // how syncs_[i] starts
   Start start_at(std::size_t i, const PssParams& p) const;
   // expected_travel from a held-up sync, no farther than its goal
@@ -420,7 +425,7 @@ class PssPredictor : public RolloutPredictor {
   double jitter_ = 0.0;            // of the reported positions, m
   bool at_goal_ = false;
   bool on_path_ = false;  // target_ is a point of the planner's path
-  int blocked_ = 0;       // decisions the window has held the robot back from the plan's pace
+  int blocked_ = 0;       // decisions the window has not let the robot drive as the plan would
 };
 
 }  // namespace pss
