@@ -171,15 +171,15 @@ SpeedProfile::Start SpeedProfile::start_at(std::size_t i, const PssParams& p) co
 
 SpeedProfile::Start SpeedProfile::start_of(const SyncMessage& m, const PssParams& p) const {
   // as the profile learned it (the newest sync of that stamp), or, not learned, after the
-  // newest sync stamped earlier
-  for (auto it = syncs_.rbegin(); it != syncs_.rend(); ++it)
-    if (it->stamp == m.stamp) return start_of(*it, p);
+  // newest sync stamped earlier (the profile's syncs are in the order of their stamps)
   Seen a = seen(m);
-  for (auto it = syncs_.rbegin(); it != syncs_.rend(); ++it)
+  for (auto it = syncs_.rbegin(); it != syncs_.rend(); ++it) {
+    if (it->stamp == m.stamp) return start_of(*it, p);
     if (it->stamp < m.stamp) {
       a.before = before_of(*it);
       break;
     }
+  }
   return start_of(a, p);
 }
 
@@ -197,17 +197,29 @@ bool SpeedProfile::starts_as(std::size_t i, std::optional<Start> start, const Ps
   return start ? s == *start : held(s);
 }
 
+bool SpeedProfile::pair_starts_as(std::size_t i, std::optional<Start> start,
+                                  const PssParams& p) const {
+  const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
+  return dt > 0.0 && dt <= kPersistenceGap && starts_as(i - 1, start, p);
+}
+
+std::optional<SpeedProfile::Start> SpeedProfile::held_kind(Start start, const PssParams& p) const {
+  if (!held(start)) return start;
+  std::size_t own = 0;
+  for (std::size_t i = 1; i < syncs_.size(); ++i) own += pair_starts_as(i, start, p);
+  return own >= p.min_samples ? std::optional<Start>(start) : std::nullopt;
+}
+
 double SpeedProfile::persistence(std::optional<Start> start, double cruise, double fallback,
                                  const PssParams& p) const {
   // the pairs of consecutive syncs that drive at both ends, or whose first starts as `start`
   // (none: held up or stuck)
   const bool driving = start == Start::driving;
   const auto counts = [&](std::size_t i) {
-    const Seen& a = syncs_[i - 1];
-    const Seen& b = syncs_[i];
-    const double dt = b.stamp - a.stamp;
-    if (!(dt > 0.0) || dt > kPersistenceGap) return false;
-    return driving ? a.v >= p.driving_speed && b.v >= p.driving_speed : starts_as(i - 1, start, p);
+    if (!driving) return pair_starts_as(i, start, p);
+    const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
+    return dt > 0.0 && dt <= kPersistenceGap && syncs_[i - 1].v >= p.driving_speed &&
+           syncs_[i].v >= p.driving_speed;
   };
   std::size_t pairs = 0;
   for (std::size_t i = 1; i < syncs_.size(); ++i) pairs += counts(i);
@@ -244,29 +256,20 @@ double SpeedProfile::hold_persistence(double cruise, double fallback, const PssP
 
 double SpeedProfile::hold_persistence(Start start, double cruise, double fallback,
                                       const PssParams& p) const {
-  const double own = persistence(start, cruise, std::numeric_limits<double>::quiet_NaN(), p);
-  return std::isnan(own) ? hold_persistence(cruise, fallback, p) : own;
+  return persistence(held_kind(start, p), cruise, fallback, p);
 }
 
 double SpeedProfile::travel_residual(Start start, double cruise, double tau,
                                      const PssParams& p) const {
   // (a held-up or stuck start whose kind the stream has shown too little of: both kinds')
+  const std::optional<Start> kind = held_kind(start, p);
   double sum = 0.0;
   std::size_t n = 0;
-  std::optional<Start> kind = start;
-  if (held(start)) {
-    std::size_t own = 0;
-    for (std::size_t i = 1; i < syncs_.size(); ++i) {
-      const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
-      own += start_at(i - 1, p) == start && dt > 0.0 && dt <= kPersistenceGap;
-    }
-    if (own < p.min_samples) kind.reset();
-  }
   for (std::size_t i = 1; i < syncs_.size(); ++i) {
+    if (!pair_starts_as(i, kind, p)) continue;
     const Seen& a = syncs_[i - 1];
     const Seen& b = syncs_[i];
     const double dt = b.stamp - a.stamp;
-    if (!starts_as(i - 1, kind, p) || !(dt > 0.0) || dt > kPersistenceGap) continue;
     // a robot standing at its goal (or without one) is expected to stay
     const double expected = start == Start::standing  ? 0.0
                             : start == Start::driving ? expected_travel(a.v, dt, cruise, tau)
@@ -808,8 +811,7 @@ void PssPredictor::begin(const SyncMessage& m) {
   // has shown robots held up as it is (just held up, or stuck since the sync before) getting
   // going (classified as the profile classifies the syncs it learns from)
   const SpeedProfile::Start start = profile_.start_of(m, params_);
-  if ((start == SpeedProfile::Start::held_up || start == SpeedProfile::Start::stuck) &&
-      params_.speed_time <= 0.0)
+  if (SpeedProfile::held(start) && params_.speed_time <= 0.0)
     speed_time_ = profile_.hold_persistence(start, cruise_, speed_time_, params_);
   residual_ = profile_.travel_residual(start, cruise_, speed_time_, params_);
   // no goal: keep the sync's heading at the sync's speed

@@ -214,8 +214,8 @@ TEST_F(ImportedRoom, EvaluateScoresEveryRunAsPssPredictReplaysIt) {
 
 TEST_F(ImportedRoom, EvaluatePlotsWhicheverPredictorsItScores) {
   // the figures show the predictors scored: PSS alone (no extrapolation to draw beside it) plots
-  // as well as the three; without matplotlib pss warns and writes no figure
-  // (pss runs Debian's interpreter, for which python3-matplotlib is installed, when there is one)
+  // as well as the three (pss runs Debian's interpreter, for which python3-matplotlib is
+  // installed, when there is one; without matplotlib it warns and plots nothing to test)
   const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   if (std::system((python + " -c 'import matplotlib' 2>/dev/null").c_str()) != 0)
     GTEST_SKIP() << "python3 without matplotlib (scripts/setup.sh installs it)";
@@ -230,6 +230,7 @@ TEST_F(ImportedRoom, EvaluatePlotsWhicheverPredictorsItScores) {
     EXPECT_EQ(r.err.find("warning"), std::string::npos) << predictors << ": " << r.err;
     for (const char* png : {"trajectories.png", "gap_closeup.png", "displacement_by_gap.png",
                             "displacement_by_distance.png"})
+      // a drawn figure (axes, a map, lines: tens of kB), not an empty or truncated file
       EXPECT_GT(fs::file_size(dir / png), 1000u) << predictors << ": " << png;
   }
 }

@@ -171,12 +171,14 @@ class SpeedProfile {
   double top_turn_rate() const;
 
   // How a sync starts: driving, standing at its goal (or without one), held up (standing farther
-  // than 0.3 m from its goal), or stuck: held up where the sync before it (the newest of the
-  // profile's stamped earlier) was held up too, no farther than 0.3 m away and with a goal no
-  // farther than that from its own (it has not got going since: a robot blocked for good, where
-  // one just stopped may be turning towards a new goal).
+  // than 0.3 m from its goal), or stuck: held up where the sync before it (the one the profile
+  // learned before it; for a sync it has not learned, the newest stamped earlier) was held up
+  // too, no farther than 0.3 m away and with a goal no farther than that from its own (it has
+  // not got going since: a robot blocked for good, where one just stopped may be turning towards
+  // a new goal).
   enum class Start { driving, standing, held_up, stuck };
   Start start_of(const SyncMessage& m, const PssParams& p) const;
+  static bool held(Start start);  // held up or stuck
 
   // The time constant tau of v(t) = cruise + (v_sync - cruise) exp(-t / tau) that best predicts
   // the mean speed between consecutive syncs (their distance over their time apart), over the
@@ -251,9 +253,14 @@ class SpeedProfile {
   Start start_at(std::size_t i, const PssParams& p) const;
   // expected_travel from a held-up sync, no farther than its goal
   static double held_travel(const Seen& a, double dt, double cruise, double tau);
-  static bool held(Start start);  // held up or stuck
   // whether syncs_[i] starts as `start` (none: held up or stuck)
   bool starts_as(std::size_t i, std::optional<Start> start, const PssParams& p) const;
+  // whether the pair ending with syncs_[i] is apart by a time that tells (within the
+  // persistence's gap) and its first starts as `start`
+  bool pair_starts_as(std::size_t i, std::optional<Start> start, const PssParams& p) const;
+  // the kind whose pairs tell of `start`: itself, but for a held-up or stuck start of which
+  // the stream has shown fewer than min_samples pairs, both kinds (none)
+  std::optional<Start> held_kind(Start start, const PssParams& p) const;
   // over the pairs that drive at both ends (start: driving) or whose first starts as `start`
   // (none: held up or stuck)
   double persistence(std::optional<Start> start, double cruise, double fallback,
