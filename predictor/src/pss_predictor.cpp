@@ -4,6 +4,7 @@
 #include <bit>
 #include <cassert>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <numbers>
 #include <vector>
@@ -57,6 +58,7 @@ constexpr double kPersistenceGap = 30.0;
 constexpr double kPersistenceCandidates[] = {0.5, 1.0,  1.5,  2.0,  3.0,  4.0,  6.0,
                                              8.0, 12.0, 16.0, 24.0, 32.0, 64.0, 1e9};
 constexpr double kDefaultPersistence = 4.0;
+constexpr double kStays = kPersistenceCandidates[std::size(kPersistenceCandidates) - 1];
 // the doubt about where a robot that reached its goal has gone since, per metre the speed model
 // would have taken it on, until the stream has shown it (as the travel residual's: half)
 constexpr double kDefaultBeyondGoal = 0.5;
@@ -256,7 +258,11 @@ double SpeedProfile::hold_persistence(double cruise, double fallback, const PssP
 
 double SpeedProfile::hold_persistence(Start start, double cruise, double fallback,
                                       const PssParams& p) const {
-  return persistence(held_kind(start, p), cruise, fallback, p);
+  const std::optional<Start> kind = held_kind(start, p);
+  // stuck, of which the stream has shown too few pairs: what it has shown of this robot held up
+  // here is that it stayed through the gap from the sync before; it stays
+  if (start == Start::stuck && !kind) return kStays;
+  return persistence(kind, cruise, fallback, p);
 }
 
 double SpeedProfile::travel_residual(Start start, double cruise, double tau,

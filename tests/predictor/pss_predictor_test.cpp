@@ -527,11 +527,12 @@ TEST(SpeedProfile, TellsARobotHeldUpSinceTheSyncBeforeFromOneJustHeldUp) {
   EXPECT_GE(profile.hold_persistence(Start::stuck, 0.5, 4.0, params), 1e9);
   EXPECT_DOUBLE_EQ(profile.hold_persistence(Start::held_up, 0.5, 4.0, params), 1.5);
   EXPECT_DOUBLE_EQ(profile.hold_persistence(0.5, 4.0, params), 4.0);
-  // too few pairs of its own (here none stuck): all held-up pairs'
+  // too few pairs of its own (here none stuck): it stays, as the pair that makes it stuck showed,
+  // however soon the just held-up robots got going
   SpeedProfile going;
   for (const auto& m : held_up(8, 2.5)) going.add(m);
-  EXPECT_DOUBLE_EQ(going.hold_persistence(Start::stuck, 0.5, 4.0, params),
-                   going.hold_persistence(0.5, 4.0, params));
+  EXPECT_GE(going.hold_persistence(Start::stuck, 0.5, 4.0, params), 1e9);
+  EXPECT_DOUBLE_EQ(going.hold_persistence(Start::held_up, 0.5, 4.0, params), 1.0);
   // the travel residual too: the stuck pairs stayed, as the model has them (the default doubt
   // as a fifth pair)
   EXPECT_NEAR(profile.travel_residual(Start::stuck, 0.5, 1e9, params), 0.25 * 0.25 / 5.0, 1e-12);
@@ -548,6 +549,26 @@ TEST(PssPredictor, ARobotStuckSinceTheSyncBeforeStaysWhereOneJustHeldUpGetsGoing
   // less the acceleration the speed model does not know)
   p.sync(sync_at(84.0, {25.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(55.0, 2.0)));
   EXPECT_GT(p.predict(90.0).pose.x - 25.0, 2.0);
+}
+
+TEST(PssPredictor, ARobotStuckBeforeTheStreamHasShownHeldUpRobotsStays) {
+  // driving at 0.5 m/s along y = 2, a sync every 6 s; then held up at x = 26 at two syncs
+  const auto world = test::box_room(60.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  PssPredictor p(*world, planner);
+  for (int i = 0; i < 8; ++i)
+    p.sync(sync_at(6.0 * i, {2.0 + 3.0 * i, 2.0, 0.0}, 0.5, 0.0,
+                   Eigen::Vector2d(32.0 + 3.0 * i, 2.0)));
+  const Eigen::Vector2d goal(56.0, 2.0);
+  // just held up, nothing shown of held-up robots yet: it gets going as the driving syncs relax
+  // to their speed (1 m: far more than the window's first decisions move a robot that stays)
+  p.sync(sync_at(48.0, {26.0, 2.0, 0.0}, 0.0, 0.0, goal));
+  EXPECT_GT(p.predict(54.0).pose.x - 26.0, 1.0);
+  // still there at the next: it stays, as it did through that gap (0.05 m: the window's first
+  // decisions before the speed model's zero speed holds it)
+  p.sync(sync_at(54.0, {26.0, 2.0, 0.0}, 0.0, 0.0, goal));
+  EXPECT_LT(std::abs(p.predict(60.0).pose.x - 26.0), 0.05);
+  EXPECT_LT(std::abs(p.predict(66.0).pose.x - 26.0), 0.05);
 }
 
 TEST(PssPredictor, AHeldUpRobotStaysWhereTheStreamShowsHeldUpRobotsStaying) {

@@ -35,14 +35,14 @@
 // away from its goal, blocked or turning towards it — the one that best predicts how far held-up
 // syncs had got by the next, those just held up and those held up at the same place since the
 // sync before apart: a robot stuck behind an obstacle stays, one just stopped may be turning
-// towards its goal); a robot faster than its data sheet (a sync shows it) is simulated at its
-// own speed. Until the stream has shown the robot driving, half the data sheet's speed is
-// assumed. How tightly the robot holds to the plan — a robot that cuts across open halls, or one
-// that keeps to the shortest path — is the look-ahead it is steered with: each of
-// `lookahead_candidates` is rolled out (a shadow rollout) from every sync to the next, and the
-// one whose rollouts came nearest the next syncs over the last `lookahead_pairs` pairs (each
-// weighted by its time apart) steers the rollout from a sync;
-// `follow_lookahead` until `lookahead_min_pairs` pairs have been seen.
+// towards its goal; one stuck stays until the stream has shown stuck robots getting going); a
+// robot faster than its data sheet (a sync shows it) is simulated at its own speed. Until the
+// stream has shown the robot driving, half the data sheet's speed is assumed. How tightly the robot
+// holds to the plan — a robot that cuts across open halls, or one that keeps to the shortest path —
+// is the look-ahead it is steered with: each of `lookahead_candidates` is rolled out (a shadow
+// rollout) from every sync to the next, and the one whose rollouts came nearest the next syncs over
+// the last `lookahead_pairs` pairs (each weighted by its time apart) steers the rollout from a
+// sync; `follow_lookahead` until `lookahead_min_pairs` pairs have been seen.
 //
 // Uncertainty (enable_spread): an ensemble of rollouts with the paper's sensor noise and
 // specular reflections (seeded from the sync and the member: deterministic) and perturbed
@@ -191,8 +191,9 @@ class SpeedProfile {
   double hold_persistence(double cruise, double fallback, const PssParams& p) const;
   // The same over the pairs whose first sync starts as `start` (held_up: just held up; stuck:
   // held up since the sync before): a robot that has not got going by a sync is less likely to
-  // get going by the next; the held-up pairs of both kinds until there are min_samples of its
-  // own.
+  // get going by the next. Until there are min_samples of its own: just held up, the held-up
+  // pairs of both kinds; stuck, it stays (1e9 s: what the stream has shown of this robot held up
+  // there is the pair from the sync before, through which it stayed).
   double hold_persistence(Start start, double cruise, double fallback, const PssParams& p) const;
 
   // How wrong that speed model is about the distance travelled: the mean of (residual / time
