@@ -59,6 +59,7 @@ constexpr double kPersistenceCandidates[] = {0.5, 1.0,  1.5,  2.0,  3.0,  4.0,  
                                              8.0, 12.0, 16.0, 24.0, 32.0, 64.0, 1e9};
 constexpr double kDefaultPersistence = 4.0;
 constexpr double kStays = kPersistenceCandidates[std::size(kPersistenceCandidates) - 1];
+static_assert(kStays >= 1e9, "the last persistence candidate is the one that stays");
 // the doubt about where a robot that reached its goal has gone since, per metre the speed model
 // would have taken it on, until the stream has shown it (as the travel residual's: half)
 constexpr double kDefaultBeyondGoal = 0.5;

@@ -543,7 +543,8 @@ TEST(PssPredictor, ARobotStuckSinceTheSyncBeforeStaysWhereOneJustHeldUpGetsGoing
   const ValueIterationPlanner planner(*world);
   PssPredictor p(*world, planner);
   for (const auto& m : held_up_then_stuck()) p.sync(m);
-  // 0.05 m: the window's first decisions before the speed model's (zero) speed holds it
+  // 0.05 m: a robot that stays creeps micrometres (its zero speed relaxes to the cruise speed
+  // with a time constant of 1e9 s); one that got going would be metres on
   EXPECT_LT(std::abs(p.predict(84.0).pose.x - 22.0), 0.05);
   // held up at a new place: on its way, as just held-up robots were (2.5 m by the next sync,
   // less the acceleration the speed model does not know)
@@ -551,7 +552,7 @@ TEST(PssPredictor, ARobotStuckSinceTheSyncBeforeStaysWhereOneJustHeldUpGetsGoing
   EXPECT_GT(p.predict(90.0).pose.x - 25.0, 2.0);
 }
 
-TEST(PssPredictor, ARobotStuckBeforeTheStreamHasShownHeldUpRobotsStays) {
+TEST(PssPredictor, ARobotStuckBeforeTheStreamHasShownStuckPairsStays) {
   // driving at 0.5 m/s along y = 2, a sync every 6 s; then held up at x = 26 at two syncs
   const auto world = test::box_room(60.0f, 4.0f);
   const ValueIterationPlanner planner(*world);
@@ -561,11 +562,13 @@ TEST(PssPredictor, ARobotStuckBeforeTheStreamHasShownHeldUpRobotsStays) {
                    Eigen::Vector2d(32.0 + 3.0 * i, 2.0)));
   const Eigen::Vector2d goal(56.0, 2.0);
   // just held up, nothing shown of held-up robots yet: it gets going as the driving syncs relax
-  // to their speed (1 m: far more than the window's first decisions move a robot that stays)
+  // to their speed (1 m: less than the 2.75 m of their 0.5 s time constant, far more than the
+  // micrometres of one that stays)
   p.sync(sync_at(48.0, {26.0, 2.0, 0.0}, 0.0, 0.0, goal));
   EXPECT_GT(p.predict(54.0).pose.x - 26.0, 1.0);
-  // still there at the next: it stays, as it did through that gap (0.05 m: the window's first
-  // decisions before the speed model's zero speed holds it)
+  // still there at the next: it stays, as it did through that gap (0.05 m: it creeps
+  // micrometres, its zero speed relaxing to the cruise speed with a time constant of 1e9 s; one
+  // that got going would be metres on)
   p.sync(sync_at(54.0, {26.0, 2.0, 0.0}, 0.0, 0.0, goal));
   EXPECT_LT(std::abs(p.predict(60.0).pose.x - 26.0), 0.05);
   EXPECT_LT(std::abs(p.predict(66.0).pose.x - 26.0), 0.05);
@@ -578,7 +581,8 @@ TEST(PssPredictor, AHeldUpRobotStaysWhereTheStreamShowsHeldUpRobotsStaying) {
   for (const auto& m : held_up(8, 0.0)) stuck.sync(m);
   for (const auto& m : held_up(8, 2.5)) going.sync(m);
   const auto start = [](const PssPredictor& p) { return p.last_sync().pose.x; };
-  // 0.05 m: the window's first decisions before the speed model's (zero) speed holds it
+  // 0.05 m: a robot that stays creeps micrometres (its zero speed relaxes to the cruise speed
+  // with a time constant of 1e9 s); one that got going would be metres on
   EXPECT_LT(std::abs(stuck.predict(stuck.last_sync().stamp + 6.0).pose.x - start(stuck)), 0.05);
   // 2.5 m by the next sync, less the acceleration the speed model does not know
   EXPECT_GT(going.predict(going.last_sync().stamp + 6.0).pose.x - start(going), 2.0);

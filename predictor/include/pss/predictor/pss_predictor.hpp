@@ -35,7 +35,7 @@
 // away from its goal, blocked or turning towards it — the one that best predicts how far held-up
 // syncs had got by the next, those just held up and those held up at the same place since the
 // sync before apart: a robot stuck behind an obstacle stays, one just stopped may be turning
-// towards its goal; one stuck stays until the stream has shown stuck robots getting going); a
+// towards its goal; one stuck stays until the stream has shown min_samples stuck pairs); a
 // robot faster than its data sheet (a sync shows it) is simulated at its own speed. Until the
 // stream has shown the robot driving, half the data sheet's speed is assumed. How tightly the robot
 // holds to the plan — a robot that cuts across open halls, or one that keeps to the shortest path —
@@ -192,8 +192,9 @@ class SpeedProfile {
   // The same over the pairs whose first sync starts as `start` (held_up: just held up; stuck:
   // held up since the sync before): a robot that has not got going by a sync is less likely to
   // get going by the next. Until there are min_samples of its own: just held up, the held-up
-  // pairs of both kinds; stuck, it stays (1e9 s: what the stream has shown of this robot held up
-  // there is the pair from the sync before, through which it stayed).
+  // pairs of both kinds (`fallback` until there are min_samples of those); stuck, it stays (1e9
+  // s: what the stream has shown of this robot held up there is the pair from the sync before,
+  // through which it stayed).
   double hold_persistence(Start start, double cruise, double fallback, const PssParams& p) const;
 
   // How wrong that speed model is about the distance travelled: the mean of (residual / time
