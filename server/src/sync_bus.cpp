@@ -13,6 +13,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <thread>
 
 #include "pss/server/service_error.hpp"
 
@@ -33,6 +34,10 @@ constexpr std::int64_t kHeartbeatNanos = kNanosPerSecond;
 // at start-up a JetStream request that times out (a server just started, a loaded machine) is
 // asked again for this long before the replica gives up
 constexpr auto kStartupPatience = std::chrono::seconds(30);
+// a stream being made by another replica can overlap ours for a moment: read it again this
+// often, this many times
+constexpr auto kOverlapRetry = std::chrono::milliseconds(100);
+constexpr int kOverlapRetries = 50;
 
 std::string nats_text(natsStatus s) {
   const char* last = nats_GetLastError(nullptr);
@@ -246,6 +251,7 @@ class NatsSyncBus : public SyncBus {
     const auto again = [&](natsStatus s) {
       return s == NATS_TIMEOUT && std::chrono::steady_clock::now() < deadline;
     };
+    int overlaps = 0;
     for (;;) {
       // there already (another replica made it, or an operator with other limits): kept as it is
       jsStreamInfo* si = nullptr;
@@ -280,6 +286,13 @@ class NatsSyncBus : public SyncBus {
       }
       if (jerr == JSStreamNameExistErr) return;  // another replica was quicker
       if (again(s)) continue;                    // made or not: read it again
+      // another replica making it at the same moment can be answered "subjects overlap" before
+      // its stream can be read: read it again, for a while (longer, the subjects are another
+      // stream's)
+      if (jerr == JSStreamSubjectOverlapErr && overlaps++ < kOverlapRetries) {
+        std::this_thread::sleep_for(kOverlapRetry);
+        continue;
+      }
       fail("--nats: cannot create the stream " + std::string(kStream) + ": " + nats_text(s));
     }
   }

@@ -26,7 +26,7 @@ pss_add_test(server_tests
     stream_hub_test.cpp
     sync_bus_test.cpp
     sync_store_test.cpp
-  LIBS pss_server nlohmann_json::nlohmann_json
+  LIBS pss_server nlohmann_json::nlohmann_json PkgConfig::NATS
 )
 target_compile_definitions(server_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
                                                  PSS_BROWSER_DIR="${PROJECT_SOURCE_DIR}/tests/browser"

@@ -1,4 +1,5 @@
-// The sync bus on NATS JetStream: --nats values, clear failures when nothing answers, publishes
+// The sync bus on NATS JetStream: --nats values, clear failures when nothing answers, replicas
+// starting at once that all find the one stream, another stream over its subjects, publishes
 // in order (a stale expectation is refused and answered with the stream's newest), the robot's
 // older messages read back, deliveries (the newest of each robot, then every new one), and two
 // services over one stream answering the same numbers, one of them started late; UDP syncs
@@ -9,6 +10,7 @@
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <nats/nats.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -17,6 +19,7 @@
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "office_fixture.hpp"
 #include "pss/server/metrics.hpp"
@@ -163,6 +166,55 @@ TEST_F(SyncBusTest, PublishesInOrderAndAnswersAStaleExpectationWithTheNewest) {
   ASSERT_TRUE(slice->read(0, static_cast<std::size_t>(slice->size()), text));
   EXPECT_EQ(parse_sync(std::string_view(text.substr(0, text.find('\n')))).stamp, 11.0);
   EXPECT_EQ(bus->slice("b", std::nullopt, std::nullopt, 10)->count(), 1u);
+}
+
+TEST_F(SyncBusTest, ReplicasStartingTogetherAllFindTheOneStream) {
+  // a cluster's replicas start at once: each either makes the stream or finds the one another
+  // made, whatever the server answers while that one is being made ("subjects overlap")
+  for (int round = 0; round < 3; ++round) {
+    const test::NatsProcess nats(test_dir() / ("nats-" + std::to_string(round)));
+    ASSERT_TRUE(test::listening(nats.port()));
+    std::vector<std::thread> replicas;
+    std::vector<std::string> errors(8);
+    for (std::size_t k = 0; k < errors.size(); ++k)
+      replicas.emplace_back([&, k] {
+        try {
+          connect_nats(options_for(nats));
+        } catch (const std::exception& e) {
+          errors[k] = e.what();
+        }
+      });
+    for (auto& r : replicas) r.join();
+    for (std::size_t k = 0; k < errors.size(); ++k)
+      EXPECT_EQ(errors[k], "") << "round " << round << ", replica " << k;
+  }
+}
+
+TEST_F(SyncBusTest, AnotherStreamHoldingTheSubjectsIsOneClearError) {
+  // an operator's stream of another name over pss.sync.*: PSS cannot make its own, and says so
+  natsConnection* nc = nullptr;
+  ASSERT_EQ(natsConnection_ConnectTo(&nc, nats_->url().c_str()), NATS_OK);
+  jsCtx* js = nullptr;
+  ASSERT_EQ(natsConnection_JetStream(&js, nc, nullptr), NATS_OK);
+  jsStreamConfig sc;
+  jsStreamConfig_Init(&sc);
+  const char* subjects[] = {"pss.sync.*"};
+  sc.Name = "SOMEONE_ELSES";
+  sc.Subjects = subjects;
+  sc.SubjectsLen = 1;
+  jsStreamInfo* si = nullptr;
+  ASSERT_EQ(js_AddStream(&si, js, &sc, nullptr, nullptr), NATS_OK);
+  jsStreamInfo_Destroy(si);
+  jsCtx_Destroy(js);
+  natsConnection_Destroy(nc);
+  try {
+    connect_nats(options_for(*nats_));
+    ADD_FAILURE() << "connected over another stream's subjects";
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("cannot create the stream PSS_SYNCS"), std::string::npos) << what;
+    EXPECT_NE(what.find("overlap"), std::string::npos) << what;
+  }
 }
 
 TEST_F(SyncBusTest, DeliversTheNewestOfEachRobotThenEveryNewOne) {
