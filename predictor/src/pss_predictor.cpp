@@ -200,10 +200,14 @@ bool SpeedProfile::starts_as(std::size_t i, std::optional<Start> start, const Ps
   return start ? s == *start : held(s);
 }
 
+bool SpeedProfile::apart(std::size_t i) const {
+  const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
+  return dt > 0.0 && dt <= kPersistenceGap;
+}
+
 bool SpeedProfile::pair_starts_as(std::size_t i, std::optional<Start> start,
                                   const PssParams& p) const {
-  const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
-  return dt > 0.0 && dt <= kPersistenceGap && starts_as(i - 1, start, p);
+  return apart(i) && starts_as(i - 1, start, p);
 }
 
 std::optional<SpeedProfile::Start> SpeedProfile::held_kind(Start start, const PssParams& p) const {
@@ -220,9 +224,7 @@ double SpeedProfile::persistence(std::optional<Start> start, double cruise, doub
   const bool driving = start == Start::driving;
   const auto counts = [&](std::size_t i) {
     if (!driving) return pair_starts_as(i, start, p);
-    const double dt = syncs_[i].stamp - syncs_[i - 1].stamp;
-    return dt > 0.0 && dt <= kPersistenceGap && syncs_[i - 1].v >= p.driving_speed &&
-           syncs_[i].v >= p.driving_speed;
+    return apart(i) && syncs_[i - 1].v >= p.driving_speed && syncs_[i].v >= p.driving_speed;
   };
   std::size_t pairs = 0;
   for (std::size_t i = 1; i < syncs_.size(); ++i) pairs += counts(i);

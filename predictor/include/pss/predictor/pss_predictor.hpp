@@ -258,7 +258,9 @@ class SpeedProfile {
   // whether syncs_[i] starts as `start` (none: held up or stuck)
   bool starts_as(std::size_t i, std::optional<Start> start, const PssParams& p) const;
   // whether the pair ending with syncs_[i] is apart by a time that tells (within the
-  // persistence's gap) and its first starts as `start`
+  // persistence's gap)
+  bool apart(std::size_t i) const;
+  // the same, and its first starts as `start`
   bool pair_starts_as(std::size_t i, std::optional<Start> start, const PssParams& p) const;
   // the kind whose pairs tell of `start`: itself, but for a held-up or stuck start of which
   // the stream has shown fewer than min_samples pairs, both kinds (none)
