@@ -14,6 +14,9 @@ add_library(pss_predictor
   src/planner.cpp
   src/predictor.cpp
   src/pss_predictor.cpp
+  src/rollout_control.cpp
+  src/speed_profile.cpp
+  src/spread_calibration.cpp
   src/ray_scene.cpp
   src/reference_robot.cpp
   src/robot.cpp

@@ -15,6 +15,9 @@ pss_add_test(predictor_tests
     planner_cache_test.cpp
     planner_test.cpp
     pss_predictor_test.cpp
+    rollout_control_test.cpp
+    speed_profile_test.cpp
+    spread_calibration_test.cpp
     ray_scene_test.cpp
     reference_robot_test.cpp
     robot_test.cpp

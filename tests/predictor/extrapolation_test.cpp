@@ -14,7 +14,7 @@
 namespace pss {
 namespace {
 
-SyncMessage sync_at(double stamp, Pose2 pose, double v, double omega) {
+SyncMessage moving_sync(double stamp, Pose2 pose, double v, double omega) {
   SyncMessage m;
   m.stamp = stamp;
   m.pose = pose;
@@ -26,7 +26,7 @@ SyncMessage sync_at(double stamp, Pose2 pose, double v, double omega) {
 TEST(Extrapolator, FollowsTheConstantArcOfTheLastSync) {
   Extrapolator e;
   const double stamp = 1700000000.25;  // a Unix time
-  e.sync(sync_at(stamp, {1.0, 2.0, 0.5}, 0.4, 0.2));
+  e.sync(moving_sync(stamp, {1.0, 2.0, 0.5}, 0.4, 0.2));
   for (double dt : {0.0, 0.1, 2.0, 6.0, 12.5}) {
     const PredictedState p = e.predict(stamp + dt);
     const Pose2 expected = arc_step({1.0, 2.0, 0.5}, 0.4, 0.2, (stamp + dt) - stamp);
@@ -47,7 +47,7 @@ TEST(Extrapolator, FollowsTheConstantArcOfTheLastSync) {
 
 TEST(Extrapolator, ATimeBeforeTheSyncAnswersTheSyncState) {
   Extrapolator e;
-  e.sync(sync_at(10.0, {1.0, 2.0, 7.0}, 0.4, 0.2));
+  e.sync(moving_sync(10.0, {1.0, 2.0, 7.0}, 0.4, 0.2));
   const PredictedState p = e.predict(9.0);
   EXPECT_EQ(p.pose.x, 1.0);
   EXPECT_EQ(p.pose.theta, wrap_angle(7.0));
@@ -58,7 +58,7 @@ TEST(Extrapolator, AcceleratedVariantIteratesTheSchemeWithinTheLimits) {
   ExtrapolationParams params;
   params.use_acceleration = true;
   Extrapolator e(params);
-  SyncMessage m = sync_at(5.0, {0.0, 0.0, 0.0}, 0.5, 0.0);
+  SyncMessage m = moving_sync(5.0, {0.0, 0.0, 0.0}, 0.5, 0.0);
   m.acceleration = {0.2, 0.1};
   e.sync(m);
   // by hand: 20 steps of 50 ms from the sync
@@ -84,7 +84,7 @@ class PursuitTest : public ::testing::Test {
 
 TEST_F(PursuitTest, FollowsThePathToTheGoalAndStops) {
   PursuitPredictor p(*world_, *planner_);
-  SyncMessage m = sync_at(0.0, {1.0, 1.0, 0.0}, 0.5, 0.0);
+  SyncMessage m = moving_sync(0.0, {1.0, 1.0, 0.0}, 0.5, 0.0);
   m.goal = Eigen::Vector2d(8.0, 5.0);
   p.sync(m);
   ASSERT_FALSE(p.path().empty());
@@ -100,9 +100,9 @@ TEST_F(PursuitTest, FollowsThePathToTheGoalAndStops) {
 
 TEST_F(PursuitTest, WithoutAGoalItExtrapolates) {
   PursuitPredictor p(*world_, *planner_);
-  p.sync(sync_at(0.0, {1.0, 1.0, 0.0}, 0.3, 0.1));
+  p.sync(moving_sync(0.0, {1.0, 1.0, 0.0}, 0.3, 0.1));
   Extrapolator e;
-  e.sync(sync_at(0.0, {1.0, 1.0, 0.0}, 0.3, 0.1));
+  e.sync(moving_sync(0.0, {1.0, 1.0, 0.0}, 0.3, 0.1));
   const PredictedState a = p.predict(4.0), b = e.predict(4.0);
   // 80 arc steps against one arc of the same constant motion: rounding only
   EXPECT_NEAR(a.pose.x, b.pose.x, 1e-9);

@@ -1,8 +1,8 @@
-// PSS (paper section 3): around a corner where extrapolation drives into the wall, resyncing
-// mid-rollout, determinism of forward and restarted rollouts, dwelling at the goal, going on
-// through a door the dynamic window's footprint does not fit, driving on without a goal,
-// learning the cruise speed and the look-ahead from the sync stream, and leaving a stop as the
-// stream shows the robot leaving them.
+// PSS (paper section 3): resyncing mid-rollout, determinism of forward and restarted rollouts, a
+// predictor rebuilt from the learning window, learning the cruise speed, the speed's persistence
+// and the look-ahead from the sync stream, held-up and stuck robots, leaving a stop as the stream
+// shows, and the spread: growing with the gap, calibrated by the stream's own errors, the same
+// however it was asked for.
 #include "pss/predictor/pss_predictor.hpp"
 
 #include <gtest/gtest.h>
@@ -17,113 +17,26 @@
 #include "pss/predictor/extrapolation.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/world.hpp"
+#include "pss_worlds.hpp"
 #include "test_util.hpp"
 
 namespace pss {
 namespace {
 
 using Box2 = Eigen::AlignedBox2d;
+using test::LCorridor;
 
-SyncMessage sync_at(double stamp, Pose2 pose, double v, double omega,
-                    std::optional<Eigen::Vector2d> goal = {}) {
-  SyncMessage m;
-  m.stamp = stamp;
-  m.pose = pose;
-  m.v = v;
-  m.omega = omega;
-  m.goal = goal;
-  return m;
-}
-
-double clearance(const Pose2& p, const std::vector<Box2>& boxes) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const auto& b : boxes) best = std::min(best, b.exteriorDistance(Eigen::Vector2d(p.x, p.y)));
-  return best;
-}
-
-// A world of walls 2 m high (each also kept in `boxes`) on a floor under all of them, and a B21.
-std::unique_ptr<World> walled(const char* name, const std::vector<Box2>& walls,
-                              std::vector<Box2>& boxes) {
-  TriangleMesh mesh;
-  Box2 all;
-  for (const Box2& w : walls) {
-    mesh.add_box({static_cast<float>(w.min().x()), static_cast<float>(w.min().y()), 0.0f},
-                 {static_cast<float>(w.max().x()), static_cast<float>(w.max().y()), 2.0f}, 0);
-    boxes.push_back(w);
-    all.extend(w);
-  }
-  mesh.add_box({static_cast<float>(all.min().x()), static_cast<float>(all.min().y()), -0.05f},
-               {static_cast<float>(all.max().x()), static_cast<float>(all.max().y()), 0.0f}, 1);
-  Material floor = plaster_material();
-  floor.name = "floor";
-  return std::make_unique<World>(name, std::move(mesh),
-                                 std::vector<Material>{plaster_material(), floor},
-                                 load_robot(test::models_dir() / "b21" / "b21.json"));
-}
-
-Box2 wall(double x0, double y0, double x1, double y1) {
-  return {Eigen::Vector2d(x0, y0), Eigen::Vector2d(x1, y1)};
-}
-
-// An L-shaped corridor 2 m wide: east along y = 0 from x = 0 to 10, then north along x = 9 up to
-// y = 10. Walls 0.1 m thick.
-std::unique_ptr<World> l_corridor(std::vector<Box2>& boxes) {
-  return walled("l-corridor",
-                {
-                    wall(-0.1, -1.1, 10.1, -1.0),  // south
-                    wall(-0.1, 1.0, 8.0, 1.1),     // north of the east leg
-                    wall(-0.1, -1.0, 0.0, 1.0),    // west end
-                    wall(10.0, -1.1, 10.1, 10.1),  // east
-                    wall(7.9, 1.0, 8.0, 10.0),     // west of the north leg
-                    wall(7.9, 10.0, 10.1, 10.1),   // north end
-                },
-                boxes);
-}
-
-// A corridor 2 m wide along y = 0 from x = 0 to 12, closed at both ends, and across it at
-// x = 5 a wall with a door `door` wide about y = 0 (0: none). Walls 0.1 m thick.
-std::unique_ptr<World> corridor_with_door(double door, std::vector<Box2>& boxes) {
-  return walled("corridor",
-                {
-                    wall(-0.1, -1.1, 12.1, -1.0),       // south
-                    wall(-0.1, 1.0, 12.1, 1.1),         // north
-                    wall(-0.1, -1.0, 0.0, 1.0),         // west end
-                    wall(12.0, -1.0, 12.1, 1.0),        // east end
-                    wall(5.0, -1.0, 5.1, -0.5 * door),  // the door's south jamb
-                    wall(5.0, 0.5 * door, 5.1, 1.0),    // its north jamb
-                },
-                boxes);
-}
-
-class LCorridor : public ::testing::Test {
- protected:
-  void SetUp() override {
-    world_ = l_corridor(boxes_);
-    planner_ = std::make_unique<ValueIterationPlanner>(*world_);
-  }
-  std::vector<Box2> boxes_;
-  std::unique_ptr<World> world_;
-  std::unique_ptr<ValueIterationPlanner> planner_;
-};
-
-TEST_F(LCorridor, PssTurnsIntoTheCorridorWhereExtrapolationDrivesIntoTheWall) {
-  const SyncMessage m = sync_at(100.0, {2.0, 0.0, 0.0}, 0.5, 0.0, Eigen::Vector2d(9.0, 8.0));
-  PssPredictor pss(*world_, *planner_);
-  Extrapolator extrapolation;
-  pss.sync(m);
-  extrapolation.sync(m);
-  const double radius = world_->robot().radius;
-  for (double dt = 0.5; dt <= 30.0; dt += 0.5) {
-    const PredictedState p = pss.predict(100.0 + dt);
-    ASSERT_GE(clearance(p.pose, boxes_), radius) << "at +" << dt << " s";
-  }
-  // 7 m east and 8 m north at up to 0.5 m/s: round the corner after 30 s, near the goal
-  const PredictedState p = pss.predict(130.0);
-  EXPECT_GT(p.pose.y, 5.0);
-  EXPECT_LT(std::hypot(p.pose.x - 9.0, p.pose.y - 8.0), 0.5);
-  // the extrapolation goes straight on, through the east wall
-  EXPECT_GT(extrapolation.predict(120.0).pose.x, 10.0);
-}
+using test::sync_at;
+using test::clearance;
+using test::walled;
+using test::wall;
+using test::l_corridor;
+using test::corridor_with_door;
+using test::shuttle;
+using test::held_up;
+using test::held_up_then_stuck;
+using test::stops_and_leaves;
+using test::through_goals;
 
 TEST_F(LCorridor, ForwardQueriesEqualAFreshRollout) {
   const SyncMessage m = sync_at(1700000000.25, {2.0, 0.2, 0.1}, 0.4, 0.05,
@@ -215,112 +128,6 @@ TEST_F(LCorridor, LearnsTheLookAheadThatPredictsTheStream) {
   }
 }
 
-TEST(PssPredictor, StopsAndDwellsAtTheGoal) {
-  const auto world = test::box_room(8.0f, 4.0f);
-  const ValueIterationPlanner planner(*world);
-  PssPredictor p(*world, planner);
-  p.sync(sync_at(0.0, {1.0, 2.0, 0.0}, 0.3, 0.0, Eigen::Vector2d(5.0, 2.5)));
-  const PredictedState at = p.predict(25.0);
-  EXPECT_TRUE(p.at_goal());
-  // stops within the tolerance plus what braking from the approach speed adds
-  EXPECT_LT(std::hypot(at.pose.x - 5.0, at.pose.y - 2.5), 0.5);
-  EXPECT_NEAR(at.v, 0.0, 1e-9);
-  const PredictedState later = p.predict(60.0);
-  EXPECT_EQ(later.pose.x, at.pose.x);
-  EXPECT_EQ(later.pose.y, at.pose.y);
-}
-
-TEST(PssPredictor, ARolloutHeldInPlaceByTheWindowGoesOnAlongThePlan) {
-  // a door 0.64 m wide: the planner's way goes through it (the B21 is 0.52 m across), but the
-  // dynamic window's footprint, the radius and its safety margin, is 0.62 m across and touches
-  // the jambs, so the window stops the robot before the door and holds it there; the real robot
-  // got through, and so does the rollout, along the plan, once held longer than unstick_time
-  std::vector<Box2> boxes;
-  const auto world = corridor_with_door(0.64, boxes);
-  const ValueIterationPlanner planner(*world);
-  const SyncMessage m = sync_at(0.0, {1.0, 0.0, 0.0}, 0.3, 0.0, Eigen::Vector2d(9.0, 0.0));
-  PssParams never;
-  never.unstick_time = 0.0;
-  PssPredictor held(*world, planner, never), freed(*world, planner);
-  held.sync(m);
-  freed.sync(m);
-  const PredictedState stood = held.predict(40.0);
-  EXPECT_LT(stood.pose.x, 5.0);  // in the door's mouth, its centre short of the wall's face
-  EXPECT_NEAR(stood.v, 0.0, 1e-9);
-  double closest = std::numeric_limits<double>::infinity();
-  for (double t = 0.5; t <= 40.0; t += 0.5)
-    closest = std::min(closest, clearance(freed.predict(t).pose, boxes));
-  const PredictedState end = freed.predict(40.0);
-  EXPECT_TRUE(freed.at_goal());
-  // stopped within the goal's tolerance plus what braking from 0.3 m/s adds
-  EXPECT_LT(std::hypot(end.pose.x - 9.0, end.pose.y), 0.5);
-  // through the door, not through a jamb: the B21 itself touched nothing
-  EXPECT_GT(closest, world->robot().radius);
-}
-
-TEST(PssPredictor, NeverGoesOnThroughAWallTheWindowStopsItBefore) {
-  // a door narrower than the B21 (0.4 m, the robot 0.52 m across) and a wall without one: the
-  // planner has no path to the goal beyond, the rollout heads for the goal itself and the window
-  // stops it before the wall, where it stays (the way on is unknown, not blocked by the map's
-  // noise); synced driving straight at it and turning
-  for (const double door : {0.4, 0.0}) {
-    for (const double omega : {0.0, 0.3}) {
-      std::vector<Box2> boxes;
-      const auto world = corridor_with_door(door, boxes);
-      const ValueIterationPlanner planner(*world);
-      PssPredictor p(*world, planner);
-      p.sync(sync_at(0.0, {1.0, 0.0, 0.0}, 0.3, omega, Eigen::Vector2d(9.0, 0.0)));
-      double closest = std::numeric_limits<double>::infinity();
-      for (double t = 0.5; t <= 40.0; t += 0.5)
-        closest = std::min(closest, clearance(p.predict(t).pose, boxes));
-      EXPECT_LT(p.predict(40.0).pose.x, 5.0) << "door " << door << ", turn rate " << omega;
-      // the footprint touched nothing (the window stops it its safety margin short of a wall)
-      EXPECT_GT(closest, world->robot().radius) << "door " << door << ", turn rate " << omega;
-    }
-  }
-}
-
-TEST(PssPredictor, KeepsItsSpeedIntoAGentleTurnAndTurnsOnTheSpotTowardsAGoalBehind) {
-  const auto world = test::box_room(8.0f, 4.0f);
-  const ValueIterationPlanner planner(*world);
-  // the goal 0.5 rad off the heading (within slow_from, 45 degrees): on at the sync's speed (the
-  // one sync that drives is the cruise speed)
-  const SyncMessage gentle = sync_at(0.0, {1.0, 2.0, 0.5}, 0.4, 0.0, Eigen::Vector2d(7.0, 2.0));
-  PssParams from_0;
-  from_0.slow_from = 0.0;
-  PssPredictor keeps(*world, planner), slows(*world, planner, from_0);
-  keeps.sync(gentle);
-  slows.sync(gentle);
-  EXPECT_NEAR(keeps.predict(1.0).v, 0.4, 1e-9);
-  // slowed from a bearing error of 0: by 1 s the path's arc has 63% of the say (the sync's turn
-  // rate fades with e^-1), and cos(0.5) = 0.88 of the speed would take 8% off; at least 3%
-  // leaves for the error the turn has taken off by then (0.376 m/s as measured)
-  EXPECT_LT(slows.predict(1.0).v, 0.97 * 0.4);
-  // the goal behind: it turns on the spot (within 0.1 m: the window's decisions creep) towards
-  // it before it drives
-  PssPredictor turns(*world, planner);
-  turns.sync(sync_at(0.0, {4.0, 2.0, std::numbers::pi}, 0.0, 0.0, Eigen::Vector2d(7.0, 2.0)));
-  const PredictedState turned = turns.predict(2.5);
-  EXPECT_LT(std::hypot(turned.pose.x - 4.0, turned.pose.y - 2.0), 0.1);
-  EXPECT_LT(std::abs(turned.pose.theta), 1.2);  // from pi, most of the way to the goal's 0
-  // and then drives: 0.3 m on by 5 s (0.51 m as measured; on the spot it would stay at 4.0)
-  EXPECT_GT(turns.predict(5.0).pose.x, 4.3);
-}
-
-TEST(PssPredictor, WithoutAGoalKeepsItsHeadingAndStopsBeforeTheWall) {
-  const auto world = test::box_room(8.0f, 4.0f);
-  const ValueIterationPlanner planner(*world);
-  PssPredictor p(*world, planner);
-  p.sync(sync_at(0.0, {1.0, 2.0, 0.0}, 0.4, 0.0));
-  const PredictedState mid = p.predict(5.0);
-  EXPECT_NEAR(mid.pose.y, 2.0, 1e-6);  // straight on: no reason to turn
-  EXPECT_NEAR(mid.v, 0.4, 1e-9);       // at the sync's speed
-  const PredictedState end = p.predict(40.0);
-  EXPECT_LT(end.pose.x, 8.0 - world->robot().radius);
-  EXPECT_GT(end.pose.x, 6.5);  // slowed before the wall, not long before it
-  EXPECT_NEAR(end.v, 0.0, 1e-9);
-}
-
 TEST(PssPredictor, LearnsTheCruiseSpeedFromTheStream) {
   const auto world = test::box_room(8.0f, 4.0f);
   const ValueIterationPlanner planner(*world);
@@ -339,47 +146,6 @@ TEST(PssPredictor, LearnsTheCruiseSpeedFromTheStream) {
   EXPECT_DOUBLE_EQ(p.dwa_limits().omega_max, 0.25 * lim.omega_max);
   // and the prediction drives no faster than that
   EXPECT_LE(p.predict(t + 3.0).v, 0.3 + 1e-12);
-}
-
-TEST(PssPredictor, OnTheOfficeReachesAnOfficeThroughItsDoor) {
-  const auto world = World::load(test::office_manifest());
-  const ValueIterationPlanner planner(*world);
-  PssPredictor p(*world, planner);
-  const Pose2 start = *world->start();
-  // office 3's centre, through its door at x = 10.5 (models/office/README.md)
-  p.sync(sync_at(0.0, start, 0.4, 0.0, Eigen::Vector2d(11.25, 3.72)));
-  for (double t = 1.0; t <= 60.0; t += 1.0) {
-    const PredictedState s = p.predict(t);
-    ASSERT_FALSE(world->pose_problem(s.pose).has_value()) << "at " << t << " s";
-  }
-  EXPECT_TRUE(p.at_goal());
-}
-
-// a long stream: a robot shuttling along the box room between two goals, its speed varying,
-// standing at each end for a while; a sync a second
-std::vector<SyncMessage> shuttle(std::size_t count) {
-  std::vector<SyncMessage> out;
-  Rng rng(11);
-  double x = 1.0, dir = 1.0, wait = 0.0;
-  for (std::size_t i = 0; i < count; ++i) {
-    const double v = wait > 0.0 ? 0.0 : 0.25 + 0.1 * rng.uniform();
-    const Eigen::Vector2d goal(dir > 0 ? 7.0 : 1.0, 2.0);
-    SyncMessage m =
-        sync_at(static_cast<double>(i), {x, 2.0, dir > 0 ? 0.0 : 3.14159}, v, 0.0, goal);
-    m.seq = i;
-    out.push_back(m);
-    if (wait > 0.0) {
-      wait -= 1.0;
-      continue;
-    }
-    x += dir * v;
-    if ((dir > 0 && x >= 7.0) || (dir < 0 && x <= 1.0)) {
-      x = std::clamp(x, 1.0, 7.0);
-      dir = -dir;
-      wait = 3.0;
-    }
-  }
-  return out;
 }
 
 TEST(PssPredictor, ARebuiltPredictorPredictsExactlyWhatTheOriginalDid) {
@@ -441,103 +207,6 @@ TEST(PssPredictor, LearnsHowLongTheSyncsSpeedPersists) {
   EXPECT_GE(steady.speed_persistence(), 16.0);
 }
 
-// A robot held up on its way along y = 2 to a goal 30 m on, a sync every 6 s: standing at each
-// sync, it is where it stood at the next (stuck) or `gets_going` m on.
-std::vector<SyncMessage> held_up(int n, double gets_going) {
-  std::vector<SyncMessage> stream;
-  double x = 2.0;
-  for (int i = 0; i < n; ++i) {
-    stream.push_back(sync_at(6.0 * i, {x, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(x + 30.0, 2.0)));
-    x += gets_going;
-  }
-  return stream;
-}
-
-TEST(SpeedProfile, ADrivingRobotsGoalsNearerThanItsTravelDoNotCapItsPersistence) {
-  // a robot driving on at 0.2 m/s past goals 1 m ahead (waypoints): 1.2 m on by each next sync,
-  // as its own speed kept for good predicts (the goal caps only a held-up robot's travel)
-  PssParams params;
-  SpeedProfile profile;
-  for (int i = 0; i < 8; ++i)
-    profile.add(
-        sync_at(6.0 * i, {1.2 * i, 2.0, 0.0}, 0.2, 0.0, Eigen::Vector2d(1.2 * i + 1.0, 2.0)));
-  EXPECT_GE(profile.speed_persistence(0.5, 4.0, params), 1e9);
-}
-
-TEST(SpeedProfile, ASyncStaysStuckWhenTheOneBeforeItLeavesTheHistory) {
-  // held up at one place for good, a history of 4: the oldest kept is stuck as it was learned
-  PssParams params;
-  SpeedProfile profile(4);
-  for (const auto& m : held_up(8, 0.0)) profile.add(m);
-  for (const auto& m : held_up(8, 0.0)) {
-    if (m.stamp < 24.0) continue;
-    EXPECT_EQ(profile.start_of(m, params), SpeedProfile::Start::stuck) << m.stamp;
-  }
-}
-
-TEST(SpeedProfile, LearnsHowSoonAHeldUpRobotGetsGoing) {
-  PssParams params;
-  SpeedProfile stuck, going, early;
-  for (const auto& m : held_up(8, 0.0)) stuck.add(m);
-  // at a cruise of 0.5 m/s, 2.5 m in 6 s: 1 s to get going (0.5 (6 - 1 (1 - e^-6)) = 2.5)
-  for (const auto& m : held_up(8, 0.5 * (6.0 - (1.0 - std::exp(-6.0))))) going.add(m);
-  for (const auto& m : held_up(3, 0.0)) early.add(m);
-  EXPECT_GE(stuck.hold_persistence(0.5, 4.0, params), 1e9);  // it stays
-  EXPECT_DOUBLE_EQ(going.hold_persistence(0.5, 4.0, params), 1.0);
-  // two pairs are fewer than min_samples: the fallback (the driving syncs' persistence)
-  EXPECT_DOUBLE_EQ(early.hold_persistence(0.5, 4.0, params), 4.0);
-  // the driving syncs' own persistence knows nothing of them
-  EXPECT_DOUBLE_EQ(stuck.speed_persistence(0.5, 4.0, params), 4.0);
-  // a robot that stayed where the model said: no residual but the default doubt as one pair
-  EXPECT_NEAR(stuck.travel_residual(SpeedProfile::Start::held_up, 0.5, 1e9, params),
-              0.25 * 0.25 / 8.0, 1e-12);  // the model's travel in 6 s at tau = 1e9 s: 9e-9 m
-}
-
-// Just held up, the robot got going (2.5 m on by the next sync, as in held_up(8, 2.5)); then
-// held up at x = 22 for good, a sync every 6 s.
-std::vector<SyncMessage> held_up_then_stuck() {
-  auto stream = held_up(8, 2.5);  // x = 2 .. 19.5, stamps 0 .. 42
-  for (int i = 0; i < 6; ++i)
-    stream.push_back(
-        sync_at(48.0 + 6.0 * i, {22.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(52.0, 2.0)));
-  return stream;
-}
-
-TEST(SpeedProfile, TellsARobotHeldUpSinceTheSyncBeforeFromOneJustHeldUp) {
-  PssParams params;
-  SpeedProfile profile;
-  const auto stream = held_up_then_stuck();
-  for (const auto& m : stream) profile.add(m);
-  using Start = SpeedProfile::Start;
-  // held at x = 22 since the sync before: stuck; the first there, and one elsewhere: just held up
-  EXPECT_EQ(profile.start_of(sync_at(84.0, {22.1, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(52.0, 2.0)),
-                             params),
-            Start::stuck);
-  EXPECT_EQ(profile.start_of(stream[8], params), Start::held_up);
-  EXPECT_EQ(profile.start_of(sync_at(84.0, {25.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(55.0, 2.0)),
-                             params),
-            Start::held_up);
-  // (a new goal where it stood: just held up, it may be turning towards it)
-  EXPECT_EQ(profile.start_of(sync_at(84.0, {22.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(22.0, 9.0)),
-                             params),
-            Start::held_up);
-  // stuck, it stayed (four pairs); just held up, it got going in about a second (eight pairs
-  // 2.5 m on, 1 s, and one that stayed, the first at x = 22: 1.5 s predicts them best); all
-  // held-up pairs alike, the five that stayed pull the time constant to 4 s
-  EXPECT_GE(profile.hold_persistence(Start::stuck, 0.5, 4.0, params), 1e9);
-  EXPECT_DOUBLE_EQ(profile.hold_persistence(Start::held_up, 0.5, 4.0, params), 1.5);
-  EXPECT_DOUBLE_EQ(profile.hold_persistence(0.5, 4.0, params), 4.0);
-  // too few pairs of its own (here none stuck): it stays, as the pair that makes it stuck showed,
-  // however soon the just held-up robots got going
-  SpeedProfile going;
-  for (const auto& m : held_up(8, 2.5)) going.add(m);
-  EXPECT_GE(going.hold_persistence(Start::stuck, 0.5, 4.0, params), 1e9);
-  EXPECT_DOUBLE_EQ(going.hold_persistence(Start::held_up, 0.5, 4.0, params), 1.0);
-  // the travel residual too: the stuck pairs stayed, as the model has them (the default doubt
-  // as a fifth pair)
-  EXPECT_NEAR(profile.travel_residual(Start::stuck, 0.5, 1e9, params), 0.25 * 0.25 / 5.0, 1e-12);
-}
-
 TEST(PssPredictor, ARobotStuckSinceTheSyncBeforeStaysWhereOneJustHeldUpGetsGoing) {
   const auto world = test::box_room(60.0f, 4.0f);
   const ValueIterationPlanner planner(*world);
@@ -586,99 +255,6 @@ TEST(PssPredictor, AHeldUpRobotStaysWhereTheStreamShowsHeldUpRobotsStaying) {
   EXPECT_LT(std::abs(stuck.predict(stuck.last_sync().stamp + 6.0).pose.x - start(stuck)), 0.05);
   // 2.5 m by the next sync, less the acceleration the speed model does not know
   EXPECT_GT(going.predict(going.last_sync().stamp + 6.0).pose.x - start(going), 2.0);
-}
-
-// A robot that, at each of its stops, turns at 0.3 rad/s and leaves along the heading 2 s of
-// that turn give it (0.6 rad on), 0.9 m on by the next sync 6 s later; between stops it drives at
-// 0.3 m/s. `leave` sets the direction it leaves in, relative to its heading at the stop, and
-// `turn` its turn rate at the stop.
-std::vector<SyncMessage> stops_and_leaves(
-    int stops, const std::function<double(int)>& leave,
-    const std::function<double(int)>& turn = [](int) { return 0.3; }) {
-  std::vector<SyncMessage> stream;
-  double t = 0.0;
-  for (int i = 0; i < stops; ++i) {
-    const Eigen::Vector2d stop(2.0 + 0.5 * (i % 4), 2.0 + 0.5 * (i % 3));
-    const double theta = 0.4 * i;
-    stream.push_back(sync_at(t, {stop.x(), stop.y(), theta}, 0.0, turn(i), stop));
-    const double heading = theta + leave(i);
-    const Eigen::Vector2d on = stop + 0.9 * Eigen::Vector2d(std::cos(heading), std::sin(heading));
-    stream.push_back(sync_at(t + 6.0, {on.x(), on.y(), heading}, 0.3, 0.0, on));
-    t += 12.0;
-  }
-  return stream;
-}
-
-TEST(SpeedProfile, LearnsHowTheRobotLeavesItsStops) {
-  PssParams params;
-  SpeedProfile profile;
-  for (const auto& m : stops_and_leaves(8, [](int) { return 0.6; })) profile.add(m);
-  const auto d = profile.departure(0.3, params);
-  ASSERT_TRUE(d);
-  // every pair left: the stay is a fraction of a second (hazards beyond e^1.85 /s, a stay of
-  // 0.11 s, are as likely as any higher one in double precision)
-  EXPECT_LT(d->wait, 0.2);
-  EXPECT_DOUBLE_EQ(d->turn, 2.0);  // 0.6 rad at 0.3 rad/s, on the grid of turns tried
-  // 0.9 m in the 6 s less the turn (longer than the stay): 0.225 m/s, within half the grid's
-  // step of 5% of the cruise speed
-  EXPECT_NEAR(d->speed, 0.9 / (6.0 - 2.0), 0.5 * 0.05 * 0.3 + 1e-9);
-}
-
-TEST(SpeedProfile, NoDepartureWhenTheRobotStaysOrLeavesAnyWay) {
-  PssParams params;
-  // it never leaves between two syncs: none
-  SpeedProfile staying;
-  double t = 0.0;
-  for (int i = 0; i < 10; ++i)
-    staying.add(sync_at(t += 6.0, {2.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(2.0, 2.0)));
-  EXPECT_FALSE(staying.departure(0.3, params));
-  // it leaves to its left and its right by turns, a little backwards, turning at the stop the
-  // other way: the prediction that errs least is to stay
-  SpeedProfile either;
-  for (const auto& m : stops_and_leaves(
-           8, [](int i) { return i % 2 ? 1.7 : -1.7; }, [](int i) { return i % 2 ? -0.3 : 0.3; }))
-    either.add(m);
-  EXPECT_FALSE(either.departure(0.3, params));
-  // fewer than min_samples pairs have left: none yet
-  SpeedProfile early;
-  for (const auto& m : stops_and_leaves(2, [](int) { return 0.6; })) early.add(m);
-  EXPECT_FALSE(early.departure(0.3, params));
-}
-
-// A robot that drives along y = 3 at 0.5 m/s, a sync every 6 s, each with a goal 1 m ahead:
-// the next sync finds it 3 m on (it goes on beyond its goals) or at that goal (it stops there).
-std::vector<SyncMessage> through_goals(int n, bool goes_on) {
-  std::vector<SyncMessage> stream;
-  double x = 2.0;
-  for (int i = 0; i < n; ++i) {
-    stream.push_back(sync_at(6.0 * i, {x, 3.0, 0.0}, 0.5, 0.0, Eigen::Vector2d(x + 1.0, 3.0)));
-    x += goes_on ? 3.0 : 1.0;
-  }
-  return stream;
-}
-
-TEST(SpeedProfile, LearnsHowFarTheRobotGoesOnFromTheGoalsItReaches) {
-  PssParams params;
-  // at its cruise speed the speed model takes it 3 m in 6 s, 2 m beyond the goal
-  SpeedProfile on, stops, early;
-  for (const auto& m : through_goals(10, true)) on.add(m);
-  for (const auto& m : through_goals(10, false)) stops.add(m);
-  for (const auto& m : through_goals(3, true)) early.add(m);
-  // it went on exactly those 2 m, straight away from the goal
-  EXPECT_NEAR(on.beyond_goal(0.5, 4.0, params), 1.0, 1e-12);
-  EXPECT_NEAR(stops.beyond_goal(0.5, 4.0, params), 0.0, 1e-12);
-  // two pairs are fewer than min_samples: the default doubt
-  EXPECT_DOUBLE_EQ(early.beyond_goal(0.5, 4.0, params), 0.5);
-}
-
-TEST(SpeedProfile, ARobotThatAlwaysStayedKeepsADoubtOfLeaving) {
-  PssParams params;
-  SpeedProfile staying;
-  for (int i = 0; i < 10; ++i)
-    staying.add(sync_at(6.0 * i, {2.0, 2.0, 0.0}, 0.0, 0.0, Eigen::Vector2d(2.0, 2.0)));
-  // nine pairs that did not move and one of the default doubt, (cruise / 2)^2
-  EXPECT_DOUBLE_EQ(staying.travel_residual(SpeedProfile::Start::standing, 0.5, 4.0, params),
-                   0.25 * 0.25 / 10.0);
 }
 
 TEST(PssPredictor, TheSpreadOfARolloutAtItsGoalGrowsAsRobotsGoOnFromTheirs) {
@@ -820,62 +396,6 @@ TEST(PssPredictor, TheSpreadLearnsHowWrongThePredictionsAtTheSyncsWere) {
   EXPECT_LT(spreads[0] / spreads[1], 6.5);
 }
 
-// The share of `trials` new 2-D Gaussian errors within the bound `bound` gives from the n errors
-// before them (seeded).
-double new_error_coverage(int n, int trials, std::uint64_t seed,
-                          const std::function<double(std::vector<double>&)>& bound) {
-  Rng rng(seed);
-  int within = 0;
-  std::vector<double> errors(static_cast<std::size_t>(n));
-  for (int t = 0; t < trials; ++t) {
-    for (double& e : errors) e = std::hypot(rng.normal(), rng.normal());
-    within += std::hypot(rng.normal(), rng.normal()) <= bound(errors);
-  }
-  return static_cast<double>(within) / trials;
-}
-
-// The p-quantile of a Rayleigh distribution at the scale estimated from the errors' mean square,
-// widened by `widen`.
-double predictive_coverage(int n, double p, double widen, int trials) {
-  return new_error_coverage(n, trials, 41, [&](std::vector<double>& errors) {
-    double squares = 0.0;
-    for (double e : errors) squares += e * e;
-    return std::sqrt(squares / n * -std::log1p(-p)) * widen;
-  });
-}
-
-TEST(PredictiveWidening, BoundsFromFewErrorsCoverNewOnesAsOftenAsAsked) {
-  // 40000 trials: the share's standard error is 0.0012 at 0.94; 0.005 is four of them
-  for (int n : {3, 8, 30}) {
-    EXPECT_NEAR(predictive_coverage(n, 0.94, predictive_widening(n, 0.94), 40000), 0.94, 0.005)
-        << n;
-  }
-  // unwidened, 3 errors' bound covers a new one 1 - (1 + 2 (-ln 0.06) / 6)^-3 = 86% of the time
-  EXPECT_NEAR(predictive_coverage(3, 0.94, 1.0, 40000), 0.862, 0.006);
-  EXPECT_NEAR(predictive_widening(3, 0.94), 1.287, 1e-3);
-  EXPECT_NEAR(predictive_widening(1e6, 0.94), 1.0, 1e-5);
-  EXPECT_DOUBLE_EQ(predictive_widening(0.2, 0.94), predictive_widening(1.0, 0.94));
-  EXPECT_EQ(predictive_widening(3, 1.0), 1.0);  // no level to widen for
-  EXPECT_EQ(predictive_widening(3, 0.0), 1.0);
-}
-
-// The same for the bound the calibration takes: the ceil(p n)-th smallest of the n errors.
-double quantile_coverage(int n, double p, double widen, int trials) {
-  return new_error_coverage(n, trials, 43, [&](std::vector<double>& errors) {
-    std::sort(errors.begin(), errors.end());
-    return errors[static_cast<std::size_t>(std::ceil(p * n)) - 1] * widen;
-  });
-}
-
-TEST(PredictiveWidening, WidensASampleQuantileOfFewErrorsTowardsItsLevel) {
-  // a sample quantile scatters more than the mean square: widened, it still falls short of 0.94
-  // (0.006: three standard errors of 40000 seeded trials at 0.75, four at 0.92)
-  EXPECT_NEAR(quantile_coverage(3, 0.94, 1.0, 40000), 0.75, 0.006);  // the largest of 3: 3/4
-  EXPECT_NEAR(quantile_coverage(3, 0.94, predictive_widening(3, 0.94), 40000), 0.868, 0.006);
-  EXPECT_NEAR(quantile_coverage(8, 0.94, 1.0, 40000), 0.889, 0.006);  // the largest of 8: 8/9
-  EXPECT_NEAR(quantile_coverage(8, 0.94, predictive_widening(8, 0.94), 40000), 0.922, 0.006);
-}
-
 TEST(PssPredictor, WhereFewPairsWereAsFarApartTheSpreadIsDrawnTowardsTheRawOne) {
   // a robot that drives up a long hall exactly as PSS predicts, 20 syncs 6 s apart and then two
   // 12 s apart: no error at any pair, so the factor is the least there is (0.01)
@@ -899,58 +419,6 @@ TEST(PssPredictor, WhereFewPairsWereAsFarApartTheSpreadIsDrawnTowardsTheRawOne) 
   // 12 s after, two pairs (and the 6 s pairs, weighing exp(-0.5 (ln 2 / 0.25)^2) = 0.02 each)
   // count for about a third of the prior: the rest is the raw spread's 1, not the 6 s pairs' 0.01
   EXPECT_GT(p.spread_scale(12.0), 0.1);
-}
-
-// a predictor whose calibration holds `pairs`
-std::unique_ptr<PssPredictor> calibrated(const World& world, const ValueIterationPlanner& planner,
-                                         const std::vector<std::pair<double, double>>& pairs) {
-  auto p = std::make_unique<PssPredictor>(world, planner);
-  PssPredictor::CalibrationState state;
-  for (const auto& [gap, factor] : pairs) state.pairs.push_back({gap, factor});
-  p->restore_calibration(std::move(state));
-  return p;
-}
-
-TEST(PssPredictor, BetweenTwoGapsTheCalibrationFollowsTheTrendOfTheirFactors) {
-  const auto world = test::box_room(8.0f, 4.0f);
-  const ValueIterationPlanner planner(*world);
-  // 48 pairs 6 s apart whose factors run evenly from 0.5 to 1.5, and 48 pairs 12 s apart whose
-  // factors are twice those
-  std::vector<std::pair<double, double>> pairs;
-  for (int i = 0; i < 48; ++i) {
-    const double f = 0.5 + static_cast<double>(i) / 47.0;
-    pairs.emplace_back(6.0, f);
-    pairs.emplace_back(12.0, 2.0 * f);
-  }
-  const auto p = calibrated(*world, planner, pairs);
-  const double middle = std::sqrt(6.0 * 12.0);
-  // the factor doubles from 6 s to 12 s: d ln(factor) / d ln(gap) = ln 2 / ln 2 (both sides'
-  // pairs weigh alike, so their weighted medians are the same rank of each; 1e-12: rounding)
-  EXPECT_NEAR(p->factor_trend(middle), 1.0, 1e-12);
-  // halfway in ln(gap) the factor is halfway between the two gaps' in ln (1%: the widening for
-  // the effective number of pairs, 96 there against 50 at either gap, differs by 0.7%), where the
-  // 94% quantile of their mix would be near the longer gap's (all the 6 s pairs and 43 of the
-  // 48 12 s ones below it: 2.79 before halving and widening, against 2.06)
-  const double between = std::sqrt(p->spread_scale(6.0) * p->spread_scale(12.0));
-  EXPECT_NEAR(p->spread_scale(middle), between, 0.01 * between);
-  // no trend at or beyond the shortest and longest gaps
-  for (const double h : {4.0, 6.0, 12.0, 20.0}) EXPECT_EQ(p->factor_trend(h), 0.0) << h;
-  // nor between the jittered pairs of one gap, nor where the shorter pairs' typical factor is 0
-  std::vector<std::pair<double, double>> jittered, exact;
-  for (int i = 0; i < 48; ++i) {
-    jittered.emplace_back(i % 2 ? 5.9 : 6.1, i % 2 ? 1.0 : 2.0);
-    exact.emplace_back(i % 2 ? 6.0 : 12.0, i % 2 ? 0.0 : 1.0);
-  }
-  EXPECT_EQ(calibrated(*world, planner, jittered)->factor_trend(6.0), 0.0);
-  EXPECT_EQ(calibrated(*world, planner, exact)->factor_trend(middle), 0.0);
-  // four 12 s pairs: half the prior's 8, so half the trend
-  std::vector<std::pair<double, double>> few(48, {6.0, 1.0});
-  few.insert(few.end(), 4, {12.0, 2.0});
-  EXPECT_NEAR(calibrated(*world, planner, few)->factor_trend(middle), 0.5, 1e-12);
-  // a factor eight times as large at twice the gap (a trend of 3) is held to 2
-  std::vector<std::pair<double, double>> steep(48, {6.0, 1.0});
-  steep.insert(steep.end(), 48, {12.0, 8.0});
-  EXPECT_EQ(calibrated(*world, planner, steep)->factor_trend(middle), 2.0);
 }
 
 TEST(PssPredictor, TheSpreadIsTheSameWhenAskedForLateOrAfterCatchingUp) {
