@@ -2,15 +2,15 @@
 # The accuracy of PSS on the six CARMEN logs of ../shared/data/carmen at other packet rates than
 # the README's main tables (a packet every 6 s): every 3 s and every 10 s, a quarter lost, 6 runs,
 # `--ahead 8`, PSS, extrapolation and planner pursuit, PSS with its spread. Writes everything
-# under OUT (default out/periods), the summary tables to docs/periods.md and each folder's full
-# tables to docs/periods/. Takes about 3 minutes on 2 idle cores.
+# under OUT (default out/periods), the summary tables to docs/accuracy/periods.md and each folder's
+# full tables to docs/accuracy/periods/. Takes about 3 minutes on 2 idle cores.
 set -euo pipefail
 # shellcheck source=scripts/results_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/results_common.sh"
 out=${1:-$root/out/periods}
 mkdir -p "$out"
 
-# written beside the runs, and into docs/ only once every run has been made
+# written beside the runs, and into docs/accuracy/ only once every run has been made
 summary="$out/periods.md"
 {
   echo "# PSS at other packet rates"
@@ -18,9 +18,9 @@ summary="$out/periods.md"
   echo "Made by \`scripts/reproduce_periods.sh\` from the code as committed: every CARMEN log"
   echo "imported with a packet every 3 s and every 10 s (a quarter lost, 6 runs, \`--ahead 8\`) and"
   echo "evaluated with PSS (and its spread), extrapolation and planner pursuit. The README's main"
-  echo "tables (\`docs/accuracy.md\`) are the same at a packet every 6 s. Every folder's full tables"
+  echo "tables (\`docs/accuracy/summary.md\`) are the same at a packet every 6 s. Every folder's full tables"
   echo "(by gap and by distance, the paired differences, the spread's calibration) are in"
-  echo "\`docs/periods/<name>-period-<s>/results.md\`."
+  echo "\`docs/accuracy/periods/<name>-period-<s>/results.md\`."
   for period in 3 10; do
     tables=()
     for log in "$carmen"/*-corrected.log.gz; do
@@ -43,9 +43,9 @@ summary="$out/periods.md"
       awk 'NF == 0 { done = 1 } !done'
   done
 } >"$summary"
-cp "$summary" "$root/docs/periods.md"
+cp "$summary" "$root/docs/accuracy/periods.md"
 for dir in "$out"/*-period-*/; do
   name=$(basename "$dir")
-  mkdir -p "$root/docs/periods/$name"
-  cp "$dir/results.md" "$root/docs/periods/$name/"
+  mkdir -p "$root/docs/accuracy/periods/$name"
+  cp "$dir/results.md" "$root/docs/accuracy/periods/$name/"
 done

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Reproduces the accuracy tables of the README and docs/accuracy.md: every CARMEN log of
+# Reproduces the accuracy tables of the README and docs/accuracy/summary.md: every CARMEN log of
 # ../shared/data/carmen imported and evaluated (6 runs, a packet every 6 s, a quarter lost, goals
 # the next stop or the path 8 m on), and the office and institute experiments (20 runs, a packet
 # every 6 s, a fifth lost) without and with a navigation mismatch of 0.2; PSS, extrapolation and
 # planner pursuit, PSS with its spread. Writes everything under OUT (default out/results) and
-# copies the tables and plots into docs/. Takes about 3 minutes on 2 idle cores.
+# copies the tables and plots into docs/accuracy/. Takes about 3 minutes on 2 idle cores.
 set -euo pipefail
 # shellcheck source=scripts/results_common.sh
 source "$(dirname "${BASH_SOURCE[0]}")/results_common.sh"
@@ -34,24 +34,24 @@ for case in office:office-delivery institute:institute-rounds; do
   done
 done
 
-# docs/: the summary, and each folder's tables and gap plot
+# docs/accuracy/: the summary, and each folder's tables and gap plot
 {
   echo "# Accuracy of PSS on real robots and synthetic buildings"
   echo
   echo "Made by \`scripts/reproduce_results.sh\` from the code as committed. Every folder's full"
   echo "tables (by gap and by distance, the paired differences, the spread's calibration) are in"
-  echo "\`docs/results/<name>/results.md\`."
+  echo "\`docs/accuracy/results/<name>/results.md\`."
   echo
   "$python" "$root/samples/experiment/summarize_results.py" "${tables[@]}"
-} >"$root/docs/accuracy.md"
+} >"$root/docs/accuracy/summary.md"
 for entry in "${tables[@]}"; do
   dir=${entry#*=}
   name=$(basename "$dir")
-  mkdir -p "$root/docs/results/$name"
-  cp "$dir/results.md" "$root/docs/results/$name/"
-  [[ -f $dir/displacement_by_gap.png ]] && cp "$dir/displacement_by_gap.png" "$root/docs/results/$name/"
+  mkdir -p "$root/docs/accuracy/results/$name"
+  cp "$dir/results.md" "$root/docs/accuracy/results/$name/"
+  [[ -f $dir/displacement_by_gap.png ]] && cp "$dir/displacement_by_gap.png" "$root/docs/accuracy/results/$name/"
 done
-# the README's experiment: the office without mismatch, with all its plots
+# the experiment of docs/accuracy/: the office without mismatch, with all its plots
 office="$out/office-mismatch-0"
-cp "$office"/results.md "$office"/results.json "$office"/*.png "$root/docs/experiment/"
-echo "docs/accuracy.md, docs/results/ and docs/experiment/ written" >&2
+cp "$office"/results.md "$office"/results.json "$office"/*.png "$root/docs/accuracy/experiment/"
+echo "docs/accuracy/summary.md, docs/accuracy/results/ and docs/accuracy/experiment/ written" >&2
