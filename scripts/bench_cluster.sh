@@ -5,7 +5,7 @@
 # seconds (the JetStream publish latency of syncs), prints both reports and stops the cluster.
 #   scripts/bench_cluster.sh [--replicas 2] [--render-threads 2] [--publish 20] [-- pss_load options]
 # (--render-threads: each replica's render workers)
-# e.g. the README's figures:
+# e.g. the figures of docs/benchmarks.md ("Many machines"):
 #   scripts/bench_cluster.sh --replicas 1 -- --clients 16 --watched 16 --robots 100 --rate 1 --duration 30
 #   scripts/bench_cluster.sh --replicas 2 -- --clients 0 --robots 100 --rate 100000 --duration 20
 #   scripts/bench_cluster.sh --replicas 1 --publish 20 -- --clients 0 --robots 1 --duration 1

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The streams' figures (README, "Streams"): serves the bundled office with --max-streams 33, then
+# The streams' figures (docs/benchmarks.md): serves the bundled office with --max-streams 33, then
 # 32 MJPEG viewers (8 on each of 4 driving robots, 640 x 480 follow camera, 10 fps) for 30 s; a
 # 33rd client that asks for a stream and stops reading (it must be dropped while the 32 stream
 # on), and with those 33 open one stream more (a clean 503 expected).

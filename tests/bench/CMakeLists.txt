@@ -1,4 +1,4 @@
-# pss_bench: every Google Benchmark of the project in one binary (see README, "Benchmarks")
+# pss_bench: every Google Benchmark of the project in one binary (see docs/benchmarks.md)
 find_package(benchmark REQUIRED)
 add_executable(pss_bench
   planner_bench.cpp

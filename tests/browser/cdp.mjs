@@ -1,6 +1,6 @@
 // A small client of the Chrome DevTools protocol over a pipe (--remote-debugging-pipe): starts
 // Debian's headless chromium, opens one page and collects its console errors, uncaught
-// exceptions and failed loads. Used by the browser test and the README screenshots.
+// exceptions and failed loads. Used by the browser test and the viewer's screenshots.
 import { spawn } from "node:child_process";
 import { writeFileSync } from "node:fs";
 

@@ -1,4 +1,4 @@
-// The README's screenshots of the viewer: node screenshots.mjs CHROMIUM PROFILE URL OUT_DIR
+// The viewer's screenshots (docs/viewer/): node screenshots.mjs CHROMIUM PROFILE URL OUT_DIR
 // [SECONDS]. Opens URL at 1280 x 800, waits SECONDS (default 20) for packets to pile up in the
 // timeline, then writes OUT_DIR/viewer_default.png, presses v and writes
 // OUT_DIR/viewer_side_by_side.png, and at a phone's width OUT_DIR/viewer_phone.png.
