@@ -35,3 +35,15 @@ endif()
 add_test(NAME Package.InstallAndDeb
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(Package.InstallAndDeb PROPERTIES TIMEOUT 600)
+
+# the documentation (tests/docs): no dead relative link in README.md and docs/**/*.md (and the
+# checker itself reports each kind of dead link), and the README's accuracy table as the
+# scripts generated it in docs/accuracy/
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME Docs.RelativeLinksResolve
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
+add_test(NAME Docs.LinkCheckFindsDeadLinks
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py --self-test)
+add_test(NAME Docs.ReadmeAccuracyTableMatchesTheGeneratedTables
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_readme_accuracy.py
+                 ${PROJECT_SOURCE_DIR})
