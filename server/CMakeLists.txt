@@ -24,6 +24,13 @@ target_include_directories(pss_service PUBLIC include PRIVATE src)
 target_link_libraries(pss_service PUBLIC pss::predictor Threads::Threads pss_options
                                    PRIVATE PkgConfig::NATS)
 
+# where one HTTP request ends in a connection's bytes: no dependencies, so that its tests and its
+# fuzz target build it alone
+add_library(pss_http_framer STATIC src/http_framer.cpp)
+add_library(pss::http_framer ALIAS pss_http_framer)
+target_include_directories(pss_http_framer PUBLIC include)
+target_link_libraries(pss_http_framer PRIVATE pss_options)
+
 add_library(pss_server STATIC
   src/connections.cpp
   src/demo_robot.cpp
@@ -36,7 +43,7 @@ add_library(pss_server STATIC
 add_library(pss::server ALIAS pss_server)
 target_include_directories(pss_server PUBLIC include PRIVATE src)
 target_link_libraries(pss_server PUBLIC pss::service pss::renderer PkgConfig::HTTPLIB
-                                        Threads::Threads pss_options)
+                                        Threads::Threads pss_options PRIVATE pss::http_framer)
 
 # the command-line front end; the HTTP service (pss_server) joins it here
 add_library(pss_cli STATIC

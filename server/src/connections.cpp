@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pss/predictor/types.hpp"
+#include "pss/server/http_framer.hpp"
 #include "pss/server/metrics.hpp"
 
 namespace pss {
@@ -27,7 +28,6 @@ namespace pss {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr std::size_t kNone = std::string::npos;
 constexpr auto kSweepPeriod = std::chrono::milliseconds(100);  // how often deadlines are checked
 constexpr auto kDrainTime = std::chrono::seconds(2);  // an answered error waits this for the
                                                       // client to stop sending, then closes
@@ -70,12 +70,18 @@ void address_of(const sockaddr_storage& a, std::string& ip, int& port) {
 
 const char* reason_of(int status) {
   switch (status) {
+    case 400:
+      return "Bad Request";
     case 408:
       return "Request Timeout";
+    case 411:
+      return "Length Required";
     case 413:
       return "Payload Too Large";
     case 431:
       return "Request Header Fields Too Large";
+    case 501:
+      return "Not Implemented";
     default:
       return "Service Unavailable";
   }
@@ -89,149 +95,45 @@ std::string canned(int status, const std::string& message) {
          "\r\nConnection: close\r\n" + (status == 503 ? "Retry-After: 1\r\n" : "") + "\r\n" + body;
 }
 
-bool iequals(std::string_view a, std::string_view b) {
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
-           return std::tolower(static_cast<unsigned char>(x)) ==
-                  std::tolower(static_cast<unsigned char>(y));
-         });
-}
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
-  return s;
-}
-
-// What the header says about the body that follows it.
-struct BodyInfo {
-  bool chunked = false;
-  bool expect_continue = false;
-  bool length_known = true;  // false: a Content-Length that does not parse (cpp-httplib says)
-  std::size_t length = 0;    // Content-Length
-};
-
-BodyInfo body_info(std::string_view header) {
-  BodyInfo info;
-  std::size_t pos = header.find("\r\n");  // after the request line
-  while (pos != kNone && pos + 2 < header.size()) {
-    const std::size_t begin = pos + 2, end = header.find("\r\n", begin);
-    const std::string_view line =
-        header.substr(begin, (end == kNone ? header.size() : end) - begin);
-    pos = end;
-    const std::size_t colon = line.find(':');
-    if (colon == kNone) continue;
-    const std::string_view name = trim(line.substr(0, colon)), value = trim(line.substr(colon + 1));
-    if (iequals(name, "Content-Length")) {
-      std::size_t n = 0;
-      const bool digits =
-          !value.empty() && value.size() <= 18 &&
-          std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; });
-      for (char c : value) n = n * 10 + static_cast<std::size_t>(digits ? c - '0' : 0);
-      info.length_known = digits;
-      info.length = n;
-    } else if (iequals(name, "Transfer-Encoding")) {
-      info.chunked = value.size() >= 7 && iequals(value.substr(value.size() - 7), "chunked");
-    } else if (iequals(name, "Expect")) {
-      info.expect_continue = iequals(value, "100-continue");
-    }
-  }
-  return info;
-}
-
-enum class Chunked { complete, incomplete, invalid, too_large };
-
-// whether `in` holds a whole chunked body from `begin`; its end in `end`
-Chunked chunked_body(const std::string& in, std::size_t begin, std::size_t max_body,
-                     std::size_t& end) {
-  std::size_t p = begin, data = 0;
-  const auto hex = [](char c) {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
-  };
-  for (;;) {
-    // a chunk: its size in hex (extensions after ';' ignored), its data, CRLF
-    const std::size_t crlf = in.find("\r\n", p);
-    if (crlf == kNone)
-      return in.size() - begin > max_body + 64 ? Chunked::too_large : Chunked::incomplete;
-    std::size_t size = 0;
-    std::size_t digits = 0;
-    for (std::size_t i = p; i < crlf && in[i] != ';'; ++i, ++digits) {
-      const int d = hex(in[i]);
-      if (d < 0 || digits >= 8) return Chunked::invalid;
-      size = size * 16 + static_cast<std::size_t>(d);
-    }
-    if (digits == 0) return Chunked::invalid;
-    p = crlf + 2;
-    if (size == 0) {
-      // trailers, up to an empty line
-      for (;;) {
-        const std::size_t t = in.find("\r\n", p);
-        if (t == kNone) return Chunked::incomplete;
-        if (t == p) {
-          end = p + 2;
-          return Chunked::complete;
-        }
-        p = t + 2;
-      }
-    }
-    data += size;
-    if (data > max_body) return Chunked::too_large;
-    if (in.size() < p + size + 2) return Chunked::incomplete;
-    p += size + 2;
-  }
-}
-
 }  // namespace
 
 struct Connections::Connection {
   int fd = -1;
   std::string remote_ip, local_ip;
   int remote_port = 0, local_port = 0;
-  std::string in;                  // received, not yet answered
-  std::size_t scanned = 0;         // how much of `in` was searched for the header's end
-  std::size_t header_end = kNone;  // where the body starts
-  bool started = false;            // a byte of the current request arrived
-  bool continued = false;          // "100 Continue" was sent for it
-  bool draining = false;           // answered an error: reads what still comes, then closes
-  bool peer_gone = false;          // the client closed it, or it broke
-  bool counted = false;            // counted in open_ (a draining one no longer is)
-  Clock::time_point since;         // when it began waiting for the current request
-  Clock::time_point deadline;      // when that wait ends
-  std::size_t served = 0;          // requests answered
+  HttpFramer framer;           // received, not yet a request
+  std::string request;         // the request a worker answers: head and body
+  bool started = false;        // a byte of the current request arrived
+  bool in_body = false;        // its header has come
+  bool draining = false;       // answered an error: reads what still comes, then closes
+  bool peer_gone = false;      // the client closed it, or it broke
+  bool counted = false;        // counted in open_ (a draining one no longer is)
+  Clock::time_point since;     // when it began waiting for the current request
+  Clock::time_point deadline;  // when that wait ends
+  std::size_t served = 0;      // requests answered
+
+  explicit Connection(const ConnectionOptions& o)
+      : framer(HttpFramer::Limits{o.max_header_bytes, o.max_body_bytes}) {}
 };
 
 namespace {
 
-// The bytes of one complete request, then the socket (a request whose size the reading thread
-// could not tell), for cpp-httplib; answers are written with a deadline for each wait.
+// The bytes of one complete request (as the framer wrote it), for cpp-httplib; answers are
+// written with a deadline for each wait.
 class ConnectionStream : public httplib::Stream {
  public:
-  ConnectionStream(Connections::Connection& c, Clock::duration write_timeout,
-                   Clock::time_point read_deadline)
-      : c_(c), write_timeout_(write_timeout), read_deadline_(read_deadline) {}
+  ConnectionStream(Connections::Connection& c, Clock::duration write_timeout)
+      : c_(c), write_timeout_(write_timeout) {}
 
-  bool is_readable() const override {
-    return pos_ < c_.in.size() || wait_until(c_.fd, POLLIN, read_deadline_);
-  }
+  bool is_readable() const override { return pos_ < c_.request.size(); }
   bool is_writable() const override {
     return wait_until(c_.fd, POLLOUT, Clock::now() + write_timeout_);
   }
   ssize_t read(char* ptr, size_t size) override {
-    if (pos_ < c_.in.size()) {
-      const std::size_t n = std::min(size, c_.in.size() - pos_);
-      std::memcpy(ptr, c_.in.data() + pos_, n);
-      pos_ += n;
-      return static_cast<ssize_t>(n);
-    }
-    for (;;) {
-      if (!wait_until(c_.fd, POLLIN, read_deadline_)) return -1;
-      const ssize_t n = ::recv(c_.fd, ptr, size, 0);
-      if (n < 0 && (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK)) continue;
-      return n;
-    }
+    const std::size_t n = std::min(size, c_.request.size() - pos_);
+    std::memcpy(ptr, c_.request.data() + pos_, n);
+    pos_ += n;
+    return static_cast<ssize_t>(n);
   }
   ssize_t write(const char* ptr, size_t size) override {
     std::size_t done = 0;
@@ -258,12 +160,10 @@ class ConnectionStream : public httplib::Stream {
     port = c_.local_port;
   }
   socket_t socket() const override { return c_.fd; }
-  std::size_t consumed() const { return pos_; }
 
  private:
   Connections::Connection& c_;
   Clock::duration write_timeout_;
-  Clock::time_point read_deadline_;
   std::size_t pos_ = 0;
 };
 
@@ -452,7 +352,7 @@ void Connections::accept_all() {
                            "HTTP connections closed to make room: they had waited longest.");
     }
 
-    auto c = std::make_unique<Connection>();
+    auto c = std::make_unique<Connection>(options_);
     c->fd = fd;
     address_of(addr, c->remote_ip, c->remote_port);
     sockaddr_storage local{};
@@ -478,7 +378,7 @@ void Connections::reject(int fd, int status, const std::string& message) {
   const std::string answer = canned(status, message);
   ::send(fd, answer.data(), answer.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
   ::shutdown(fd, SHUT_WR);
-  auto c = std::make_unique<Connection>();
+  auto c = std::make_unique<Connection>(options_);
   c->fd = fd;
   c->draining = true;
   c->since = Clock::now();
@@ -495,14 +395,13 @@ void Connections::reject(int fd, int status, const std::string& message) {
 
 void Connections::on_readable(Connection& c) {
   // take what arrived (up to a request's worth); a closed or broken connection goes
-  const std::size_t cap = options_.max_header_bytes + options_.max_body_bytes + 4096;
   char buffer[16384];
   for (;;) {
     const ssize_t n = ::recv(c.fd, buffer, sizeof buffer, 0);
     if (n > 0) {
       if (c.draining) continue;
-      c.in.append(buffer, static_cast<std::size_t>(n));
-      if (c.in.size() > cap) return;
+      c.framer.feed(std::string_view(buffer, static_cast<std::size_t>(n)));
+      if (c.framer.buffered() > c.framer.max_request_bytes()) return;
       continue;
     }
     if (n < 0 && errno == EINTR) continue;
@@ -518,74 +417,45 @@ void Connections::evaluate(std::unique_ptr<Connection>& c) {
     close(std::move(c));
     return;
   }
-  if (c->draining || c->in.empty()) return;
+  if (c->draining || c->framer.buffered() == 0) return;
   const auto now = Clock::now();
   if (!c->started) {
     c->started = true;
     if (c->served > 0) c->deadline = now + seconds(options_.header_timeout);
   }
   const int fd = c->fd;
-  const auto refuse = [&](int status, const std::string& message) {
+
+  // the request's bytes so far: refused, not whole yet, or whole
+  HttpFramer::Result framed = c->framer.next();
+  if (const auto* error = std::get_if<FramingError>(&framed)) {
     ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, fd, nullptr);
     c.reset();  // the descriptor lives on in the answer
     --open_;
-    reject(fd, status, message);
+    reject(fd, error->status, error->message);
     metrics_.add_counter("pss_http_requests_refused_total",
-                         "HTTP requests refused before routing (header or body too large).");
-  };
-
-  // the header: its end, and what it says of the body
-  if (c->header_end == kNone) {
-    const std::size_t end = c->in.find("\r\n\r\n", c->scanned >= 3 ? c->scanned - 3 : 0);
-    if (end == kNone) {
-      if (c->in.size() > options_.max_header_bytes)
-        refuse(431, "request header larger than " + std::to_string(options_.max_header_bytes) +
-                        " bytes");
-      else
-        c->scanned = c->in.size();
-      return;
-    }
-    c->header_end = end + 4;
-    c->deadline = now + seconds(options_.body_timeout);
-  }
-  const BodyInfo body = body_info(std::string_view(c->in).substr(0, c->header_end));
-  std::size_t request_end = c->header_end;
-  bool complete = false;
-  if (body.chunked) {
-    switch (chunked_body(c->in, c->header_end, options_.max_body_bytes, request_end)) {
-      case Chunked::complete:
-      case Chunked::invalid:  // cpp-httplib answers it
-        complete = true;
-        break;
-      case Chunked::too_large:
-        refuse(413, "request body larger than " + std::to_string(options_.max_body_bytes / 1024) +
-                        " KiB");
-        return;
-      case Chunked::incomplete:
-        break;
-    }
-  } else if (!body.length_known) {
-    complete = true;  // cpp-httplib answers it
-  } else if (body.length > options_.max_body_bytes) {
-    refuse(413,
-           "request body larger than " + std::to_string(options_.max_body_bytes / 1024) + " KiB");
+                         "HTTP requests refused before routing (malformed framing, header or "
+                         "body too large).");
     return;
-  } else {
-    request_end = c->header_end + body.length;
-    complete = c->in.size() >= request_end;
   }
-  if (!complete) {
+  if (const auto* more = std::get_if<HttpFramer::NeedMore>(&framed)) {
+    if (!more->header_done) return;
+    if (!c->in_body) {
+      c->in_body = true;
+      c->deadline = now + seconds(options_.body_timeout);
+    }
     // acknowledge at once: a client that waits for the acknowledgement of the header before it
     // sends the body (Nagle's algorithm) would wait out the delayed acknowledgement (40 ms)
     int one = 1;
     ::setsockopt(fd, IPPROTO_TCP, TCP_QUICKACK, &one, sizeof one);
-    if (body.expect_continue && !c->continued) {
+    if (more->send_continue) {
       static const std::string go_on = "HTTP/1.1 100 Continue\r\n\r\n";
       ::send(fd, go_on.data(), go_on.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-      c->continued = true;
     }
     return;
   }
+  auto& request = std::get<FramedRequest>(framed);
+  c->request = std::move(request.head);
+  c->request += request.body;
 
   // a whole request: to a worker
   ::epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, fd, nullptr);
@@ -656,8 +526,7 @@ void Connections::work() {
       busy_.insert(c->fd);
     }
     // answer one request, then the connection waits for the next in the reading thread
-    ConnectionStream stream(*c, seconds(options_.write_timeout),
-                            Clock::now() + seconds(options_.body_timeout));
+    ConnectionStream stream(*c, seconds(options_.write_timeout));
     const bool last = stopping_ || c->served + 1 >= options_.max_requests;
     bool closed = false, ok = false;
     try {
@@ -669,16 +538,14 @@ void Connections::work() {
       const std::lock_guard lock(mutex_);
       busy_.erase(c->fd);
     }
-    c->in.erase(0, stream.consumed());
+    c->request.clear();
     ++c->served;
     if (!ok || closed || last || stopping_) {
       close(std::move(c));
       continue;
     }
-    c->scanned = 0;
-    c->header_end = kNone;
     c->started = false;
-    c->continued = false;
+    c->in_body = false;
     c->since = Clock::now();
     c->deadline = c->since + seconds(options_.idle_timeout);
     {

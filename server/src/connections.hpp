@@ -8,9 +8,11 @@
 //   - at most max_connections are open; a new one beyond that takes the place of the one that
 //     has waited longest for its request (it is closed), and when every connection is inside a
 //     request it is answered 503 and closed;
-//   - a request header over max_header_bytes answers 431, a body over max_body_bytes 413.
+//   - where a request ends, and whether it can be one, is the HttpFramer's to say
+//     (pss/server/http_framer.hpp): a malformed one answers 400, 411 or 501, a header over
+//     max_header_bytes 431, a body over max_body_bytes 413, and the connection closes.
 // A complete request is handed to `serve` (cpp-httplib's request processing, see
-// http_server.cpp) with a Stream over the bytes received; its answer is written with
+// http_server.cpp) with a Stream over the framed request's bytes; its answer is written with
 // write_timeout for each wait on the client.
 #pragma once
 

@@ -33,6 +33,13 @@ target_compile_definitions(server_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
                            PSS_CLUSTER_SCRIPT="${PROJECT_SOURCE_DIR}/deploy/local-cluster.sh")
 add_dependencies(server_tests pss)
 
+# the HTTP request framer alone, and cpp-httplib reading what it frames
+pss_add_test(http_framer_tests
+  SOURCES
+    http_framer_test.cpp
+  LIBS pss::http_framer PkgConfig::HTTPLIB
+)
+
 # the service under hostile and heavy use: latencies, slow clients, limits, crashes (run alone)
 pss_add_test(server_limits_tests SERIAL
   SOURCES
