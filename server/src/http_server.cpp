@@ -82,12 +82,19 @@ nlohmann::ordered_json state_json(const Prediction& p, const PredictedState& s,
 // ---------------------------------------------------------------------------------------------
 // the handlers, one a route
 
-void post_sync(const HttpContext& ctx, const Request& req, Response& res) {
-  // who may send it, and how
-  const std::string id = req.matches[1].str();
+// the robot id of a /robots/{id}/... route (any text, slashes too: see routes()); 400 unless it
+// is one (DESIGN.md)
+std::string robot_id(const Request& req) {
+  std::string id = req.matches[1].str();
   if (!valid_robot_id(id))
     throw ServiceError(400,
                        "robot id '" + id.substr(0, 80) + "' does not match [A-Za-z0-9_-]{1,64}");
+  return id;
+}
+
+void post_sync(const HttpContext& ctx, const Request& req, Response& res) {
+  // who may send it, and how
+  const std::string id = robot_id(req);
   std::optional<std::string> token;
   const std::string auth = req.get_header_value("Authorization");
   if (auth.rfind("Bearer ", 0) == 0) token = auth.substr(7);
@@ -116,7 +123,7 @@ void get_state(const HttpContext& ctx, const Request& req, Response& res) {
   const Query q(req.params);
   const std::string predictor = q.predictor(false);
   // the spread is PSS's (extrapolation has none: asked for it, the reply has no "spread")
-  const Prediction p = ctx.service.predict(req.matches[1].str(), q.number("t"), predictor == "pss",
+  const Prediction p = ctx.service.predict(robot_id(req), q.number("t"), predictor == "pss",
                                            predictor == "extrapolation", 0.0, q.flag("spread"));
   const auto& state = predictor == "pss" ? *p.pss : *p.extrapolation;
   res.set_content(state_json(p, state, predictor).dump(), "application/json");
@@ -127,7 +134,7 @@ void get_syncs(const HttpContext& ctx, const Request& req, Response& res) {
   const Query q(req.params);
   const std::size_t limit = q.integer("limit", ctx.options.syncs_limit, ctx.options.syncs_max);
   std::shared_ptr<const SyncSlice> slice =
-      ctx.service.syncs(req.matches[1].str(), q.number("from"), q.number("to"), limit);
+      ctx.service.syncs(robot_id(req), q.number("from"), q.number("to"), limit);
   if (slice->next_from()) res.set_header("X-PSS-Next-From", format_exact(*slice->next_from()));
   const auto size = static_cast<std::size_t>(slice->size());
   res.set_content_provider(
@@ -141,15 +148,15 @@ void get_syncs(const HttpContext& ctx, const Request& req, Response& res) {
 
 // frames and streams (frame_routes.cpp), with the ROS web_video_server aliases
 void get_frame_png(const HttpContext& ctx, const Request& req, Response& res) {
-  ctx.frames.png(req.matches[1].str(), req, res);
+  ctx.frames.png(robot_id(req), req, res);
 }
 
 void get_frame_jpg(const HttpContext& ctx, const Request& req, Response& res) {
-  ctx.frames.jpeg(req.matches[1].str(), req, res);
+  ctx.frames.jpeg(robot_id(req), req, res);
 }
 
 void get_stream_mjpeg(const HttpContext& ctx, const Request& req, Response& res) {
-  ctx.frames.mjpeg(req.matches[1].str(), req, res);
+  ctx.frames.mjpeg(robot_id(req), req, res);
 }
 
 void get_plan_png(const HttpContext& ctx, const Request& req, Response& res) {
@@ -217,18 +224,18 @@ const std::vector<CompiledRoute>& compiled_routes() {
 
 }  // namespace
 
-// The API, as DESIGN.md's table has it.
+// The API, as DESIGN.md's table has it. A robot id is whatever lies between /robots/ and the
+// route's last part, slashes (a/b, a%2Fb decoded) and nothing included, so that an id outside
+// [A-Za-z0-9_-]{1,64} reaches its route and is answered 400 there (robot_id), not 404.
 const std::vector<Route>& HttpServer::routes() {
   static const std::vector<Route> table = {
-      {"POST", R"(/api/v1/robots/([^/]+)/sync)", "/api/v1/robots/{id}/sync", post_sync},
+      {"POST", R"(/api/v1/robots/(.*)/sync)", "/api/v1/robots/{id}/sync", post_sync},
       {"GET", R"(/api/v1/robots/?)", "/api/v1/robots", get_robots},
-      {"GET", R"(/api/v1/robots/([^/]+)/state)", "/api/v1/robots/{id}/state", get_state},
-      {"GET", R"(/api/v1/robots/([^/]+)/syncs)", "/api/v1/robots/{id}/syncs", get_syncs},
-      {"GET", R"(/api/v1/robots/([^/]+)/frame\.png)", "/api/v1/robots/{id}/frame.png",
-       get_frame_png},
-      {"GET", R"(/api/v1/robots/([^/]+)/frame\.jpg)", "/api/v1/robots/{id}/frame.jpg",
-       get_frame_jpg},
-      {"GET", R"(/api/v1/robots/([^/]+)/stream\.mjpeg)", "/api/v1/robots/{id}/stream.mjpeg",
+      {"GET", R"(/api/v1/robots/(.*)/state)", "/api/v1/robots/{id}/state", get_state},
+      {"GET", R"(/api/v1/robots/(.*)/syncs)", "/api/v1/robots/{id}/syncs", get_syncs},
+      {"GET", R"(/api/v1/robots/(.*)/frame\.png)", "/api/v1/robots/{id}/frame.png", get_frame_png},
+      {"GET", R"(/api/v1/robots/(.*)/frame\.jpg)", "/api/v1/robots/{id}/frame.jpg", get_frame_jpg},
+      {"GET", R"(/api/v1/robots/(.*)/stream\.mjpeg)", "/api/v1/robots/{id}/stream.mjpeg",
        get_stream_mjpeg},
       {"GET", R"(/api/v1/plan\.png)", "/api/v1/plan.png", get_plan_png},
       {"GET", "/snapshot", "/snapshot", get_snapshot},
