@@ -11,9 +11,30 @@
 #
 # D defaults to a new directory under /tmp, W to the bundled office; the pss executable is
 # $PSS_BINARY, else build/server/pss of this checkout, else the pss on the PATH.
+#
+# Started in the background of a script (`deploy/local-cluster.sh &` in a non-interactive
+# shell), it gets SIGINT ignored from bash, and bash cannot trap a signal ignored when it starts:
+# it then runs itself again with SIGINT as usual (env --default-signal, coreutils 8.31 or later),
+# so that SIGINT stops it there too. Where env cannot, it says so, and only SIGTERM stops it.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(dirname "$here")
+
+# SIGINT ignored from the start (bit 2 of the kernel's mask of ignored signals): once more
+# without that, where env can
+sigint_ignored() {
+  local mask
+  mask=$(awk '/^SigIgn:/ { print $2 }' "/proc/$$/status" 2>/dev/null) || return 1
+  [[ -n $mask ]] && ((16#$mask & 2))
+}
+if [[ -z ${PSS_CLUSTER_SIGINT_RESET:-} ]] && sigint_ignored; then
+  if env --default-signal=INT true 2>/dev/null; then
+    PSS_CLUSTER_SIGINT_RESET=1 exec env --default-signal=INT bash "${BASH_SOURCE[0]}" "$@"
+  fi
+  echo "local-cluster.sh: SIGINT is ignored here (started in the background of a script) and" \
+    "env cannot restore it: stop this cluster with SIGTERM" >&2
+fi
+unset PSS_CLUSTER_SIGINT_RESET
 
 die() {
   echo "local-cluster.sh: $*" >&2
@@ -29,7 +50,7 @@ while [[ $# -gt 0 ]]; do
     --dir) dir=${2:?--dir: expected a directory}; shift 2 ;;
     --world) world=${2:?--world: expected a world}; shift 2 ;;
     --) shift; serve_options=("$@"); break ;;
-    -h|--help) sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done

@@ -95,10 +95,13 @@ class NatsProcess {
 };
 
 // deploy/local-cluster.sh --replicas N --port P --dir D --world office -- OPTIONS, in the
-// foreground as a user runs it; stopped with SIGTERM (which stops everything it started)
+// foreground as a user runs it, or (`from_a_script`) as `local-cluster.sh ... &` in a script,
+// a non-interactive shell that starts it with SIGINT ignored; stopped with SIGTERM (which stops
+// everything it started)
 class LocalCluster {
  public:
-  LocalCluster(std::filesystem::path dir, int replicas, std::vector<std::string> serve_options)
+  LocalCluster(std::filesystem::path dir, int replicas, std::vector<std::string> serve_options,
+               bool from_a_script = false)
       : dir_(std::move(dir)), replicas_(replicas), port_(free_port_block(replicas + 2)) {
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
@@ -107,8 +110,16 @@ class LocalCluster {
         "--port",  std::to_string(port_),      "--dir",      dir_.string(),
         "--world", office_manifest().string(), "--"};
     args.insert(args.end(), serve_options.begin(), serve_options.end());
+    if (from_a_script)
+      args.insert(args.begin(),
+                  {"bash", "-c", R"("$@" & echo $! >"$0"; wait)", (dir_ / "script.pid").string()});
     script_ = std::make_unique<Process>("local-cluster", args,
                                         std::vector<std::string>{"PSS_BINARY=" PSS_BINARY});
+    script_pid_ = script_->pid();
+    if (from_a_script) {
+      wait_for([&] { return std::filesystem::exists(dir_ / "script.pid"); }, 10.0);
+      std::ifstream(dir_ / "script.pid") >> script_pid_;
+    }
     // its line "local-cluster.sh: http://..." once everything takes connections (three replicas
     // load the world at once on a loaded 2-core machine: up to two minutes)
     started_ = port_ > 0 &&
@@ -122,13 +133,16 @@ class LocalCluster {
   }
   // the script alone is signalled (not its process group): stopping what it started is its job
   ~LocalCluster() {
-    if (script_->pid() > 0) ::kill(script_->pid(), SIGTERM);
-    script_->stop(0);  // waits for it
+    if (script_->running() && script_pid_ > 0) ::kill(script_pid_, SIGTERM);
+    script_->stop(0);  // waits for it (and the shell that started it in the background)
   }
   LocalCluster(const LocalCluster&) = delete;
   LocalCluster& operator=(const LocalCluster&) = delete;
 
   bool started() const { return started_; }
+  // the script's own process, and whether it (with the shell that started it) still runs
+  pid_t script_pid() const { return script_pid_; }
+  bool running() { return script_->running(); }
   // what it said, for a failure message
   std::string output() const { return script_->out() + script_->err(); }
   int port() const { return port_; }                   // nginx
@@ -149,6 +163,7 @@ class LocalCluster {
   int replicas_;
   int port_;
   std::unique_ptr<Process> script_;
+  pid_t script_pid_ = -1;
   bool started_ = false;
 };
 

@@ -4,7 +4,8 @@
 // without an answer; restarted, it catches up and answers what the others answer. With NATS
 // stopped syncs answer 503 and viewing goes on; with NATS back syncs flow again. A replica's
 // memory with 1000 robots in the stream stays within the single server's bounds. --nats-keep N
-// keeps a robot's newest N syncs.
+// keeps a robot's newest N syncs. nginx's own answers are JSON errors; the script stops on
+// SIGINT when a script started it in the background.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -430,6 +431,56 @@ TEST(Cluster, TheDeployConfigsAreValidAsTheyStand) {
                      {"PSS_NATS_NODE=nats-1"});
   EXPECT_EQ(nats.stop(0), 0) << nats.err();
   EXPECT_NE((nats.out() + nats.err()).find("is valid"), std::string::npos) << nats.err();
+}
+
+// what nginx answers itself is JSON, as what the replicas answer (DESIGN.md): a body over the
+// replicas' 64 KiB 413 (it was nginx's HTML page for the 20 MiB a user sent), a header over
+// their 16 KiB 400, no replica up 502; a body at the limit passes to the replica, which answers it
+TEST(Cluster, WhatNginxAnswersItselfIsAJsonError) {
+  if (const auto why = test::missing_cluster_programs(); !why.empty()) GTEST_SKIP() << why;
+  test::LocalCluster cluster(test_dir(), 1, kServeOptions);
+  ASSERT_TRUE(cluster.started()) << cluster.output();
+  const auto json_error = [](const httplib::Result& r, int status, const std::string& what) {
+    ASSERT_TRUE(r) << what << ": " << httplib::to_string(r.error());
+    EXPECT_EQ(r->status, status) << what << ": " << r->body.substr(0, 300);
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/json") << what;
+    const auto j = nlohmann::json::parse(r->body, nullptr, false);
+    EXPECT_TRUE(j.is_object() && j.contains("error") && j["error"].is_string())
+        << what << ": " << r->body.substr(0, 300);
+  };
+  const auto post = [&](std::size_t bytes) {
+    return client(cluster.port())
+        ->Post("/api/v1/robots/r1/sync", std::string(bytes, ' '), "application/json");
+  };
+  json_error(post(20u << 20), 413, "a 20 MiB body");
+  json_error(post(64 * 1024 + 1), 413, "a body one byte over 64 KiB");
+  json_error(post(64 * 1024), 400, "a body of 64 KiB of spaces (no sync: the replica's 400)");
+  json_error(client(cluster.port())->Get("/healthz", {{"X-Pad", std::string(20 * 1024, 'p')}}), 400,
+             "a 20 KiB header");
+  // the one replica gone: nginx has none to ask
+  const int replica = cluster.replica_port(1);
+  ASSERT_EQ(::kill(cluster.pid_of("replica-1"), SIGKILL), 0);
+  // (SIGKILL ends it at once; 10 s for the kernel to close its socket on a loaded machine)
+  ASSERT_TRUE(test::wait_for([&] { return !test::listening(replica); }, 10.0));
+  json_error(client(cluster.port())->Get("/api/v1/robots"), 502, "no replica up");
+}
+
+// started as `deploy/local-cluster.sh ... &` from a script, which gives it SIGINT ignored (and
+// bash cannot trap a signal ignored from its start), it still stops on SIGINT, with all it started
+TEST(Cluster, TheScriptStartedInTheBackgroundOfAScriptStopsOnSigint) {
+  if (const auto why = test::missing_cluster_programs(); !why.empty()) GTEST_SKIP() << why;
+  test::LocalCluster cluster(test_dir(), 1, kServeOptions, true);
+  ASSERT_TRUE(cluster.started()) << cluster.output();
+  std::vector<pid_t> pids;
+  for (const std::string name : {"nats", "nginx", "replica-1"}) {
+    pids.push_back(cluster.pid_of(name));
+    ASSERT_GT(pids.back(), 0) << name;
+  }
+  ASSERT_EQ(::kill(cluster.script_pid(), SIGINT), 0);
+  // each process stops within a second of its SIGTERM; the script gives each 10 s
+  EXPECT_TRUE(test::wait_for([&] { return !cluster.running(); }, 40.0)) << cluster.output();
+  EXPECT_TRUE(std::filesystem::is_empty(cluster.dir() / "pids"));
+  for (const pid_t pid : pids) EXPECT_NE(::kill(pid, 0), 0) << pid << " still runs";
 }
 
 // the single server's figure (server_limits_test.cpp): with 1000 robots and then idle past the
