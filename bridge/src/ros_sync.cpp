@@ -93,8 +93,9 @@ std::size_t TopicWatch::add(std::string name, std::string type, bool steady) {
 }
 
 void TopicWatch::heard(std::size_t topic, double now) {
-  ++topics_[topic].messages;
-  topics_[topic].last = now;
+  Topic& t = topics_[topic];
+  if (t.messages++ == 0) t.first = now;
+  t.last = now;
 }
 
 std::vector<std::string> TopicWatch::check(double now) {
@@ -104,8 +105,9 @@ std::vector<std::string> TopicWatch::check(double now) {
     const bool silent = since > quiet_ && (t.steady || t.messages == 0);
     if (silent == t.silent) continue;
     t.silent = silent;
+    if (silent) t.messages_before_silence = t.messages;
     char seconds[32];
-    std::snprintf(seconds, sizeof seconds, "%.0f", since);
+    std::snprintf(seconds, sizeof seconds, "%.0f", silent ? since : t.first - start_);
     if (silent && t.messages == 0 && !t.steady)
       lines.push_back("no goal yet on " + t.name + " (" + t.type +
                       "): syncs carry none until one comes");
@@ -115,6 +117,8 @@ std::vector<std::string> TopicWatch::check(double now) {
     else if (silent)
       lines.push_back("nothing on " + t.name + " for " + seconds + " s (" +
                       std::to_string(t.messages) + " messages before)");
+    else if (t.steady && t.messages_before_silence == 0)
+      lines.push_back("first message on " + t.name + " after " + seconds + " s");
     else if (t.steady)
       lines.push_back("messages on " + t.name + " again");
   }

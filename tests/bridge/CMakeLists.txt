@@ -13,10 +13,12 @@ target_compile_definitions(bridge_tests PRIVATE PSS_SAMPLES_DIR="${PROJECT_SOURC
 
 pss_add_test(bridge_cli_tests
   SOURCES
+    ros_package_test.cpp
     vda5050_bridge_test.cpp
   LIBS pss::predictor PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
 )
-target_compile_definitions(bridge_cli_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>")
+target_compile_definitions(bridge_cli_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
+                                                    PSS_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
 add_dependencies(bridge_cli_tests pss)
 
 # ROS 1: the bridge (the test publishes as a ROS node of its own) and bags (written by the test);

@@ -99,18 +99,35 @@ TEST(RosSync, TopicsNotHeardFromAreSaidOnce) {
   EXPECT_NE(lines[1].find("no message on /odom"), std::string::npos) << lines[1];
   EXPECT_NE(lines[2].find("no goal yet"), std::string::npos) << lines[2];
   EXPECT_TRUE(w.check(6.8).empty());  // once
-  // they come back; a goal, once heard, is never silent
+  // the pose comes back, odometry comes for the first time: "again" only for the pose, which
+  // had sent before its silence; a goal, once heard, is never silent
   w.heard(pose, 7.0);
   w.heard(odom, 7.0);
   w.heard(goal, 7.0);
   lines = w.check(7.5);
   ASSERT_EQ(lines.size(), 2u);
   EXPECT_EQ(lines[0], "messages on /amcl_pose again");
-  EXPECT_EQ(lines[1], "messages on /odom again");
+  EXPECT_EQ(lines[1], "first message on /odom after 7 s");
   w.heard(pose, 100.0);
   w.heard(odom, 100.0);
   EXPECT_TRUE(w.check(101.0).empty());
   EXPECT_EQ(w.topics()[odom].messages, 2u);
+  // silent again after its first messages, then back: now it is "again"
+  EXPECT_EQ(w.check(106.0).size(), 2u);
+  w.heard(odom, 107.0);
+  lines = w.check(107.5);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_EQ(lines[0], "messages on /odom again");
+}
+
+TEST(RosSync, APoseThatComesLateIsSaidAsTheFirstNotAsAgain) {
+  // AMCL publishes only once the robot has moved: the bridge says it has heard nothing, then
+  // the first pose comes (the line was "messages on /amcl_pose again")
+  TopicWatch w(0.0, 5.0);
+  const auto pose = w.add("/amcl_pose", "geometry_msgs/PoseWithCovarianceStamped");
+  ASSERT_EQ(w.check(6.0).size(), 1u);
+  w.heard(pose, 12.0);
+  EXPECT_EQ(w.check(12.5), std::vector<std::string>{"first message on /amcl_pose after 12 s"});
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 // `pss bridge vda5050` end to end: a private mosquitto broker, `pss serve` and the bridge as
 // separate processes; two AGVs' state messages published with mosquitto_pub become two robots
 // with the right pose, speed and goal; unfit states are counted and skipped; the bridge finds
-// the broker again after it restarts. Skipped (with a message) where mosquitto is not installed.
+// the broker again after it restarts; an empty --sync-token is none; the sample state, sent by
+// its script, is a robot that has just sent. Skipped (with a message) where mosquitto is not
+// installed.
 #include <cstdio>
 
 #include "bridge/processes.hpp"
@@ -24,13 +26,23 @@ class Vda5050BridgeTest : public ::testing::Test {
         test::start_serve("vda_serve", server_port_,
                           {"--world", test::office_manifest().string(), "--sync-token", "tok"});
     ASSERT_TRUE(server_->running()) << server_->err();
-    bridge_ = std::make_unique<test::Process>(
+    ASSERT_NO_FATAL_FAILURE(start_bridge(
         "vda_bridge",
-        std::vector<std::string>{PSS_BINARY, "bridge", "vda5050", "--mqtt",
-                                 "mqtt://127.0.0.1:" + std::to_string(broker_port_), "--server",
-                                 "http://127.0.0.1:" + std::to_string(server_port_), "--sync-token",
-                                 "tok", "--status-every", "0.1"});
-    // connected and subscribed: a status line says so
+        {"--server", "http://127.0.0.1:" + std::to_string(server_port_), "--sync-token", "tok"}));
+  }
+
+  // `pss bridge vda5050` on the test's broker with `options` (where to send, the token), as
+  // bridge_; back when it is connected and subscribed (a status line says so)
+  void start_bridge(const std::string& name, const std::vector<std::string>& options) {
+    std::vector<std::string> argv = {PSS_BINARY,
+                                     "bridge",
+                                     "vda5050",
+                                     "--mqtt",
+                                     "mqtt://127.0.0.1:" + std::to_string(broker_port_),
+                                     "--status-every",
+                                     "0.1"};
+    argv.insert(argv.end(), options.begin(), options.end());
+    bridge_ = std::make_unique<test::Process>(name, argv);
     ASSERT_TRUE(test::wait_for([&] { return status().value("broker_connected", false); }, 30.0))
         << bridge_->err();
   }
@@ -222,13 +234,8 @@ TEST_F(Vda5050BridgeTest, SyncsGoByUdpWhenAsked) {
   const int udp_port = test::free_port(SOCK_DGRAM);
   auto server = test::start_udp_serve("vda_serve_udp", http_port, udp_port);
   ASSERT_TRUE(server->running()) << server->err();
-  bridge_ = std::make_unique<test::Process>(
-      "vda_bridge_udp", std::vector<std::string>{PSS_BINARY, "bridge", "vda5050", "--mqtt",
-                                                 "mqtt://127.0.0.1:" + std::to_string(broker_port_),
-                                                 "--udp", "127.0.0.1:" + std::to_string(udp_port),
-                                                 "--sync-token", "tok", "--status-every", "0.1"});
-  ASSERT_TRUE(test::wait_for([&] { return status().value("broker_connected", false); }, 30.0))
-      << bridge_->err();
+  ASSERT_NO_FATAL_FAILURE(start_bridge(
+      "vda_bridge_udp", {"--udp", "127.0.0.1:" + std::to_string(udp_port), "--sync-token", "tok"}));
   const double stamp = std::floor(test::unix_now()) - 1.0;
   publish("acme", "agv-9", agv_state("acme", "agv-9", stamp, 2, 3, 0, 0.2, 0, 8, 2).dump());
   ASSERT_TRUE(
@@ -236,6 +243,39 @@ TEST_F(Vda5050BridgeTest, SyncsGoByUdpWhenAsked) {
       << bridge_->err();
   EXPECT_DOUBLE_EQ(test::robot_entry(http_port, "acme-agv-9")["sync"]["pose"]["y"].get<double>(),
                    3.0);
+}
+
+TEST_F(Vda5050BridgeTest, AnEmptySyncTokenIsNone) {
+  // --sync-token "$PSS_SYNC_TOKEN" with the variable unset, to a server that wants no token
+  const int http_port = test::free_port();
+  auto server =
+      test::start_serve("vda_serve_open", http_port, {"--world", test::office_manifest().string()});
+  ASSERT_TRUE(server->running()) << server->err();
+  ASSERT_NO_FATAL_FAILURE(start_bridge(
+      "vda_bridge_no_token",
+      {"--server", "http://127.0.0.1:" + std::to_string(http_port), "--sync-token", ""}));
+  const double stamp = std::floor(test::unix_now()) - 1.0;
+  publish("acme", "agv-5", agv_state("acme", "agv-5", stamp, 2, 3, 0, 0.2, 0, 8, 2).dump());
+  ASSERT_TRUE(settled(1)) << bridge_->err();
+  EXPECT_FALSE(test::robot_entry(http_port, "acme-agv-5").is_null()) << bridge_->err();
+  EXPECT_EQ(status()["sender"].value("rejected", -1), 0);
+}
+
+TEST_F(Vda5050BridgeTest, TheSampleStateSentByItsScriptIsARobotThatHasJustSent) {
+  // samples/vda5050/publish_state.sh stamps the sample now (the file's own stamp, from 2024, made
+  // a robot silent for 83 million seconds, its state clamped)
+  const std::string command = std::string(PSS_SAMPLES_DIR) +
+                              "/vda5050/publish_state.sh -h 127.0.0.1 -p " +
+                              std::to_string(broker_port_);
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  ASSERT_TRUE(settled(1)) << bridge_->err();
+  const auto state = test::get_json(server_port_, "/api/v1/robots/Acme_Robotics-AGV-0042/state");
+  ASSERT_TRUE(state) << bridge_->err();
+  // from the script's clock to the server's answer: well under a second, 30 s on the most
+  // loaded machine (the file's own stamp would be years)
+  EXPECT_LT((*state)["since_sync"].get<double>(), 30.0) << *state;
+  EXPECT_GE((*state)["since_sync"].get<double>(), 0.0) << *state;
+  EXPECT_FALSE(state->contains("clamped")) << *state;
 }
 
 TEST(Vda5050BridgeCli, BadCommandLinesSayWhatIsWrong) {

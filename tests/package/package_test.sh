@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The install and the Debian package, from a built tree: tests/package/package_test.sh BUILD_DIR
 #  1. `cmake --install BUILD --prefix P`: pss, the bundled models and samples, the unit; the
-#     installed pss finds its own models (a world added only to P is found by name) and serves;
+#     ROS package's node script finds the installed pss; the installed pss finds its own models
+#     (a world added only to P is found by name) and serves;
 #  2. `cpack -G DEB`: the package's files and its Depends (the runtime libraries pss links);
 #     its pss, unpacked elsewhere, renders the bundled office by name.
 set -euo pipefail
@@ -24,6 +25,12 @@ for f in bin/pss share/pss/models/office/world.json share/pss/models/office/offi
 done
 version=$("$p/bin/pss" --version)
 [[ "$version" =~ ^pss\ [0-9]+\.[0-9]+\.[0-9]+$ ]] || fail "pss --version printed '$version'"
+
+# the ROS package's node script runs the pss installed with it, with pss on no PATH
+bridge_script=$p/share/pss/samples/ros/pss_bridge/scripts/pss_bridge
+env -u PSS_BINARY PATH=/usr/bin:/bin "$bridge_script" --help > "$tmp/bridge.txt" ||
+  fail "the installed pss_bridge script did not run the installed pss"
+grep -q "^usage: pss bridge ros" "$tmp/bridge.txt" || fail "pss_bridge --help: $(cat "$tmp/bridge.txt")"
 
 # a world that exists only in the prefix: found by name, so the installed models are the ones used
 cp -r "$p/share/pss/models/office" "$p/share/pss/models/prefix_only"

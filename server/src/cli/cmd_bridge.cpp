@@ -24,7 +24,9 @@ using namespace pss::bridge;
 // the options of both bridges: where the server is and how to reach it
 void append_server_options(std::vector<OptionSpec>& specs) {
   specs.push_back({"server", "URL", "the PSS server, http://HOST:PORT (required unless --udp)"});
-  specs.push_back({"sync-token", "T", "the server's sync token (default $PSS_SYNC_TOKEN)"});
+  specs.push_back({"sync-token", "T",
+                   "the server's sync token (default $PSS_SYNC_TOKEN); empty: none, as for a "
+                   "server without one"});
   specs.push_back({"udp", "HOST:PORT",
                    "send each sync as a UDP datagram there instead (pss serve --udp-port)"});
   specs.push_back(
@@ -49,12 +51,13 @@ ServerOptions server_options(const Args& args) {
     o.url = parse_server_url(args.string("server"));
     o.target = args.string("server");
   }
-  if (args.has("sync-token")) {
-    o.sender.token = args.string("sync-token");
-  } else if (const char* env = std::getenv("PSS_SYNC_TOKEN"); env != nullptr && *env != '\0') {
-    o.sender.token = env;
-  }
-  if (o.sender.token && o.sender.token->empty()) throw Error("--sync-token: must not be empty");
+  // an empty token is none (--sync-token "$PSS_SYNC_TOKEN" with the variable unset); a server
+  // that wants one says so (401), and the bridge says that on stderr
+  const char* env = std::getenv("PSS_SYNC_TOKEN");
+  const std::string token = args.has("sync-token") ? args.string("sync-token")
+                            : env != nullptr       ? env
+                                                   : "";
+  if (!token.empty()) o.sender.token = token;
   o.status_every = args.number_or("status-every", o.status_every);
   if (!(o.status_every >= 0.0 && o.status_every <= 86400.0))
     throw Error("--status-every must lie in [0, 86400] s");

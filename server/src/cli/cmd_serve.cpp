@@ -121,7 +121,9 @@ int run_serve(int argc, char** argv) {
     service_options.sync_token = env;
   }
   if (service_options.sync_token && service_options.sync_token->empty())
-    throw Error("--sync-token: must not be empty");
+    throw Error(
+        "--sync-token: must not be empty (leave it out, and $PSS_SYNC_TOKEN unset, to "
+        "take syncs without a token)");
   // anyone who reaches the port could post syncs: beyond this machine, only with a token
   if (!is_loopback(bind) && !service_options.sync_token && !args.flag("allow-anonymous-sync"))
     throw Error("--bind: " + bind +

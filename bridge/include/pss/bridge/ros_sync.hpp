@@ -57,16 +57,18 @@ class RosSyncState {
 
 // Which topics have been heard from, for the node's warnings: a topic that has sent nothing
 // `quiet` seconds after the start, or (a steady one: poses, odometry) nothing for `quiet` seconds
-// since its last message, is silent; each change is said once. Goals are events, not a stream:
-// only a goal topic that has said nothing yet is worth a line.
+// since its last message, is silent; each change is said once, a steady topic's first messages
+// after a silent start as the first (not "again": nothing came before). Goals are events, not a
+// stream: only a goal topic that has said nothing yet is worth a line.
 class TopicWatch {
  public:
   struct Topic {
     std::string name, type;
     bool steady = true;
     std::uint64_t messages = 0;
-    double last = 0.0;  // when last heard (the watch's clock), 0 never
+    double first = 0.0, last = 0.0;  // when first and last heard (the watch's clock), 0 never
     bool silent = false;
+    std::uint64_t messages_before_silence = 0;  // when it last went silent
   };
 
   TopicWatch(double start, double quiet) : start_(start), quiet_(quiet) {}
