@@ -4,6 +4,7 @@ add_library(pss_predictor
   src/evaluation.cpp
   src/experiment.cpp
   src/extrapolation.cpp
+  src/flow_map.cpp
   src/json_util.cpp
   src/log_import.cpp
   src/material.cpp

@@ -129,18 +129,64 @@ double interpolate(const std::vector<TruthSample>& truth, const std::vector<doub
   return value[j - 1] + f * (value[j] - value[j - 1]);
 }
 
+// The reference only an evaluation can have (DESIGN.md): the robot moved along its true route at
+// the newest sync's |v| — the route known exactly, the speed as the sync tells it.
+class OraclePredictor : public Predictor {
+ public:
+  OraclePredictor(const std::vector<TruthSample>& truth, const std::vector<double>& driven)
+      : truth_(truth), driven_(driven) {}
+  std::string_view name() const override { return "oracle"; }
+  void sync(const SyncMessage& m) override {
+    sync_ = m;
+    from_ = interpolate(truth_, driven_, m.stamp);
+  }
+  PredictedState predict(double t) override {
+    PredictedState s;
+    s.t = t;
+    s.since_sync = t - sync_->stamp;
+    const double speed = std::abs(sync_->v);
+    const double at = from_ + speed * std::max(0.0, s.since_sync);
+    // the truth sample at that odometer reading, interpolated (the odometer only grows)
+    const auto hi = std::lower_bound(driven_.begin(), driven_.end(), at);
+    const std::size_t j = std::min<std::size_t>(static_cast<std::size_t>(hi - driven_.begin()),
+                                                truth_.size() - 1);
+    const TruthSample& b = truth_[j];
+    const TruthSample& a = truth_[j > 0 ? j - 1 : 0];
+    const double span = driven_[j] - driven_[j > 0 ? j - 1 : 0];
+    const double f = span > 0.0 ? std::clamp((at - driven_[j - 1]) / span, 0.0, 1.0) : 1.0;
+    s.pose = {a.pose.x + f * (b.pose.x - a.pose.x), a.pose.y + f * (b.pose.y - a.pose.y),
+              b.pose.theta};
+    if (s.since_sync <= 0.0) s.pose = sync_->pose;
+    s.v = sync_->v;
+    return s;
+  }
+
+ private:
+  const std::vector<TruthSample>& truth_;
+  const std::vector<double>& driven_;
+  double from_ = 0.0;  // the odometer at the sync's stamp
+};
+
+std::unique_ptr<Predictor> make_scored_predictor(const std::string& name, const World& world,
+                                                 const ValueIterationPlanner& planner,
+                                                 const std::vector<TruthSample>& truth,
+                                                 const std::vector<double>& driven) {
+  if (name == "oracle") return std::make_unique<OraclePredictor>(truth, driven);
+  return make_predictor(name, world, planner);
+}
+
 RunScore predict_run(const World& world, const ValueIterationPlanner& planner,
                      const EvaluationRun& run, const EvaluationParams& params) {
   RunScore score;
   score.predictions.resize(params.predictors.size());
   score.error.resize(params.predictors.size());
   if (run.truth.empty() || run.syncs.empty()) return score;
+  const std::vector<double> driven = odometer(run.truth);
   std::vector<std::unique_ptr<Predictor>> predictors;
   for (const auto& name : params.predictors) {
-    predictors.push_back(make_predictor(name, world, planner));
+    predictors.push_back(make_scored_predictor(name, world, planner, run.truth, driven));
     predictors.back()->enable_spread(params.spread);
   }
-  const std::vector<double> driven = odometer(run.truth);
 
   // queries at the rate from the truth's start, from the first packet on
   const double t0 = run.truth.front().t, t1 = run.truth.back().t;
@@ -355,7 +401,8 @@ EvaluationResult evaluate_runs(const World& world, const ValueIterationPlanner& 
   if (!(params.rate > 0.0 && params.rate <= 1000.0))
     throw Error("the query rate must lie in (0, 1000] Hz");
   if (params.predictors.empty()) throw Error("no predictors to evaluate");
-  for (const auto& name : params.predictors) make_predictor(name, world, planner);  // known?
+  for (const auto& name : params.predictors)  // known?
+    if (name != "oracle") make_predictor(name, world, planner);
 
   std::vector<RunScore> scores = detail::run_in_parallel<RunScore>(
       static_cast<int>(runs.size()), params.threads,

@@ -50,6 +50,12 @@ void PursuitPredictor::begin(const SyncMessage& m) {
   segment_ = 0;
   at_goal_ = false;
   speed_ = std::abs(m.v);
+  // the robot's own plan when it sends one (its planner made it: not planned again)
+  if (!m.path.empty()) {
+    path_.push_back({m.pose.x, m.pose.y});
+    path_.insert(path_.end(), m.path.begin(), m.path.end());
+    return;
+  }
   if (!m.goal) return;
   // a goal outside the grid or out of reach leaves the extrapolation
   try {

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstdlib>
 #include <optional>
+#include <sstream>
+#include <string>
 
 #include "pss/predictor/rng.hpp"
 
@@ -346,30 +349,100 @@ GoalOracle::GoalOracle(const std::vector<TruthSample>& truth, const GoalParams& 
     stops_.emplace_back(truth.size() - 1, truth.size() - 1);
 }
 
-Eigen::Vector2d GoalOracle::goal_at(double t) const {
-  // the sample at t, and the next stop not over by then
+std::size_t GoalOracle::sample_at(double t) const {
   const auto at = std::lower_bound(truth_.begin(), truth_.end(), t,
                                    [](const TruthSample& s, double v) { return s.t < v; });
-  const std::size_t i = std::min<std::size_t>(at - truth_.begin(), truth_.size() - 1);
+  return std::min<std::size_t>(static_cast<std::size_t>(at - truth_.begin()), truth_.size() - 1);
+}
+
+const std::pair<std::size_t, std::size_t>& GoalOracle::stop_after(std::size_t i) const {
   const auto stop =
       std::find_if(stops_.begin(), stops_.end(), [&](const auto& s) { return s.second >= i; });
   assert(stop != stops_.end());  // the end is a stop
-  const auto& place = truth_[stop->first].pose;
-  if (stop->first <= i || odometer_[stop->first] - odometer_[i] <= params_.ahead)
-    return {place.x, place.y};
+  return *stop;
+}
 
-  // farther than `ahead` along the path: the path's point `ahead` metres on
-  const double want = odometer_[i] + params_.ahead;
-  const auto hi =
-      std::lower_bound(odometer_.begin() + static_cast<std::ptrdiff_t>(i),
-                       odometer_.begin() + static_cast<std::ptrdiff_t>(stop->first), want);
-  const std::size_t j = static_cast<std::size_t>(hi - odometer_.begin());
-  if (j == 0) return {truth_[0].pose.x, truth_[0].pose.y};
-  const double span = odometer_[j] - odometer_[j - 1];
-  const double f = span > 0.0 ? (want - odometer_[j - 1]) / span : 1.0;
-  const Pose2& a = truth_[j - 1].pose;
-  const Pose2& b = truth_[j].pose;
+Eigen::Vector2d GoalOracle::along(std::size_t i, std::size_t j, double metres) const {
+  const double want = odometer_[i] + metres;
+  const auto hi = std::lower_bound(odometer_.begin() + static_cast<std::ptrdiff_t>(i),
+                                   odometer_.begin() + static_cast<std::ptrdiff_t>(j), want);
+  const std::size_t k = static_cast<std::size_t>(hi - odometer_.begin());
+  if (k == 0) return {truth_[0].pose.x, truth_[0].pose.y};
+  const double span = odometer_[k] - odometer_[k - 1];
+  const double f = span > 0.0 ? std::min(1.0, (want - odometer_[k - 1]) / span) : 1.0;
+  const Pose2& a = truth_[k - 1].pose;
+  const Pose2& b = truth_[k].pose;
   return {a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)};
+}
+
+Eigen::Vector2d GoalOracle::goal_at(double t) const {
+  // the sample at t, and the next stop not over by then
+  const std::size_t i = sample_at(t);
+  const auto& stop = stop_after(i);
+  const auto& place = truth_[stop.first].pose;
+  if (stop.first <= i || odometer_[stop.first] - odometer_[i] <= params_.ahead)
+    return {place.x, place.y};
+  // farther than `ahead` along the path: the path's point `ahead` metres on
+  return along(i, stop.first, params_.ahead);
+}
+
+std::optional<Eigen::Vector2d> GoalOracle::goal_for(double t) const {
+  switch (params_.rule) {
+    case GoalRule::none:
+      return std::nullopt;
+    case GoalRule::stop: {
+      const auto& place = truth_[stop_after(sample_at(t)).first].pose;
+      return Eigen::Vector2d(place.x, place.y);
+    }
+    case GoalRule::waypoint:
+      break;
+  }
+  return goal_at(t);
+}
+
+std::vector<Eigen::Vector2d> GoalOracle::route_at(double t) const {
+  std::vector<Eigen::Vector2d> route;
+  const std::size_t i = sample_at(t);
+  const auto& stop = stop_after(i);
+  if (stop.first <= i || !(params_.plan > 0.0) || !(params_.plan_spacing > 0.0)) return route;
+  const double length = std::min(params_.plan, odometer_[stop.first] - odometer_[i]);
+  for (double d = params_.plan_spacing; d < length; d += params_.plan_spacing)
+    route.push_back(along(i, stop.first, d));
+  route.push_back(along(i, stop.first, length));
+  return route;
+}
+
+void parse_goal_rule(const std::string& text, GoalParams& params) {
+  if (text == "stop" || text == "none") {
+    params.rule = text == "stop" ? GoalRule::stop : GoalRule::none;
+    return;
+  }
+  const std::string prefix = "waypoint:";
+  if (text.rfind(prefix, 0) == 0) {
+    const std::string m = text.substr(prefix.size());
+    char* end = nullptr;
+    const double ahead = std::strtod(m.c_str(), &end);
+    if (!m.empty() && end == m.c_str() + m.size() && ahead > 0.0 && ahead <= 1000.0) {
+      params.rule = GoalRule::waypoint;
+      params.ahead = ahead;
+      return;
+    }
+  }
+  throw Error("expected waypoint:M (M in (0, 1000] m), stop or none, got '" + text + "'");
+}
+
+std::string goal_rule_name(const GoalParams& params) {
+  switch (params.rule) {
+    case GoalRule::stop:
+      return "stop";
+    case GoalRule::none:
+      return "none";
+    case GoalRule::waypoint:
+      break;
+  }
+  std::ostringstream out;
+  out << "waypoint:" << params.ahead;
+  return out.str();
 }
 
 std::vector<std::vector<SyncMessage>> make_sync_streams(const DenseTrajectory& trajectory,
@@ -420,10 +493,13 @@ std::vector<std::vector<SyncMessage>> make_sync_streams(const DenseTrajectory& t
       m.omega = now.y();
       m.acceleration = {(now.x() - before.x()) / kAccelerationSpan,
                         (now.y() - before.y()) / kAccelerationSpan};
-      if (const auto given = given_goal_at(t))
+      if (params.goals.rule == GoalRule::none)
+        m.goal.reset();
+      else if (const auto given = given_goal_at(t))
         m.goal = *given;
       else
-        m.goal = goals.goal_at(t);
+        m.goal = goals.goal_for(t);
+      m.path = goals.route_at(t);
       runs[static_cast<std::size_t>(k)].push_back(std::move(m));
     }
   }

@@ -26,6 +26,10 @@ constexpr double kPairGap = SpeedProfile::kPairGap;
 // beyond what the window looks at, the sensors look this much farther (25 laser and 12 sonar
 // range-noise sigmas of the B21)
 constexpr double kSensorMargin = 0.25;  // m
+// how much less a candidate trusting the goal less must have missed to be chosen: a share, and
+// a distance (m) at each pair
+constexpr double kLessTrust = 0.95;
+constexpr double kTrustSlack = 0.05;
 // the look-ahead's pairs kept: those the choice at the newest sync and at each sync the
 // calibration replays needs
 std::size_t lookahead_pairs_kept(const PssParams& p) {
@@ -72,7 +76,18 @@ void PssPredictor::learn(const SyncMessage& m) {
   rolled_from_newest_ = false;          // sync() says otherwise
   if (member_ != 0 || shadow_) return;  // the members and shadows are not calibrated
   window_syncs_.push_back(m);
-  if (window_syncs_.size() > learning_window()) window_syncs_.pop_front();
+  if (window_syncs_.size() > pairs_window()) window_syncs_.pop_front();
+  // (a calibration's replay rolls out with the map of the predictor it replays for)
+  if (params_.flow && !replaying_) learn_flow(m);
+}
+
+void PssPredictor::learn_flow(const SyncMessage& m) {
+  if (!flow_) {
+    FlowMapParams p;
+    p.history = params_.flow_history;
+    flow_ = std::make_unique<FlowMap>(planner_, p);
+  }
+  flow_->learn(m);
 }
 
 void PssPredictor::enable_spread(bool on) {
@@ -145,6 +160,7 @@ void PssPredictor::calibrate(const SyncMessage& m) {
       --first;
     PssPredictor replay(world_, planner_, params_);
     replay.replaying_ = true;
+    replay.flow_source_ = flow_.get();
     replay.lookahead_source_ = &lookahead_pairs_;  // the look-ahead each sync had
     replay.build_ensemble();
     for (std::size_t i = 0; i + 1 < syncs.size(); ++i) {
@@ -187,13 +203,15 @@ void PssPredictor::cover_lookahead(const SyncMessage& m) {
   if (shadows_.empty() || shadows_at_ != syncs[first]->stamp) {
     // shadows synced at syncs[first], having learned the syncs before it
     shadows_.clear();
-    for (const double lookahead : params_.lookahead_candidates) {
+    for (const Intent& intent : intents()) {
       PssParams p = params_;
       p.ensemble = 0;
       p.lookahead_candidates.clear();
-      p.follow_lookahead = lookahead;
+      p.follow_lookahead = intent.lookahead;
+      p.trust = intent.trust;
       auto shadow = std::make_unique<PssPredictor>(world_, planner_, p);
       shadow->shadow_ = true;
+      shadow->flow_source_ = flow_.get();
       for (std::size_t i = 0; i < first; ++i) shadow->learn(*syncs[i]);
       shadow->sync(*syncs[first]);
       shadows_.push_back(std::move(shadow));
@@ -221,24 +239,55 @@ void PssPredictor::cover_lookahead(const SyncMessage& m) {
   lookahead_to_ = shadows_at_ = m.stamp;
 }
 
-double PssPredictor::choose_lookahead(double stamp) const {
-  const std::vector<double>& candidates = params_.lookahead_candidates;
-  if (candidates.empty()) return params_.follow_lookahead;  // a shadow's are cleared
+std::vector<PssPredictor::Intent> PssPredictor::intents() const {
+  std::vector<Intent> out;
+  for (const double lookahead : params_.lookahead_candidates)
+    out.push_back({lookahead, GoalTrust::full});
+  if (params_.goal_trust && !out.empty()) {
+    out.push_back({params_.follow_lookahead, GoalTrust::while_headed});
+    out.push_back({params_.follow_lookahead, GoalTrust::none});
+  }
+  return out;
+}
+
+PssPredictor::Intent PssPredictor::choose_intent(double stamp) const {
+  const std::vector<Intent> candidates = intents();
+  // a shadow's are cleared
+  if (candidates.empty()) return {params_.follow_lookahead, params_.trust};
   // the candidate that missed least over the most recent pairs up to `stamp`, each weighted by
-  // its time apart (errors grow with it, and the longest gaps are where it counts)
+  // its time apart (errors grow with it, and the longest gaps are where it counts); ties go to
+  // the first (trusting the goal more: a sync without one rolls out alike either way)
   const std::deque<LookaheadPair>& pairs =
       lookahead_source_ != nullptr ? *lookahead_source_ : lookahead_pairs_;
   std::vector<double> missed(candidates.size(), 0.0);
+  double weight = 0.0;  // the pairs' time apart, summed
   std::size_t n = 0;
   for (auto it = pairs.rbegin(); it != pairs.rend() && n < params_.lookahead_pairs; ++it) {
     if (it->stamp > stamp || it->misses.size() != candidates.size()) continue;
     for (std::size_t k = 0; k < candidates.size(); ++k) missed[k] += it->gap * it->misses[k];
+    weight += it->gap;
     ++n;
   }
-  if (n < std::max(params_.min_samples, params_.lookahead_min_pairs))
-    return params_.follow_lookahead;
-  return candidates[static_cast<std::size_t>(std::min_element(missed.begin(), missed.end()) -
-                                             missed.begin())];
+  // with fewer than lookahead_min_pairs, the default look-ahead, and the trust in the goal once
+  // trust_min_pairs tell it (before: trusted while headed)
+  const bool all = n >= std::max(params_.min_samples, params_.lookahead_min_pairs);
+  if (!all && (!params_.goal_trust || n < std::max(params_.min_samples, params_.trust_min_pairs)))
+    return {params_.follow_lookahead,
+            params_.goal_trust ? GoalTrust::while_headed : GoalTrust::full};
+  // a candidate trusting the goal less must have missed by a share and a distance less than the
+  // best trusting it more (a sync without a goal, or a robot that drives the planner's way, rolls
+  // out nearly alike either way: the goal keeps its trust)
+  std::optional<Intent> chosen;
+  double least_missed = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    if (!all && candidates[k].lookahead != params_.follow_lookahead) continue;
+    const bool less = chosen && candidates[k].trust != chosen->trust;
+    const double bar = less ? kLessTrust * least_missed - kTrustSlack * weight : least_missed;
+    if (!(missed[k] < bar)) continue;
+    least_missed = missed[k];
+    chosen = candidates[k];
+  }
+  return *chosen;
 }
 
 void PssPredictor::build_ensemble() {
@@ -257,6 +306,7 @@ void PssPredictor::build_ensemble() {
     p.dwa.clearance_weight *= std::exp(params_.parameter_sigma * rng.normal());
     auto member = std::make_unique<PssPredictor>(world_, planner_, p);
     member->member_ = static_cast<std::uint64_t>(k);
+    member->flow_source_ = flow();
     member->leader_ = this;  // its look-ahead: this one's, scaled
     member->lookahead_factor_ = lookahead_factor;
     member->profile_ = profile_;
@@ -279,8 +329,14 @@ PredictedState PssPredictor::predict(double t) {
 void PssPredictor::begin(const SyncMessage& m) {
   const DriveLimits& sheet = world_.robot().limits;
   rng_ = Rng(seed_of(m, member_));
-  lookahead_ =
-      leader_ != nullptr ? leader_->lookahead_ * lookahead_factor_ : choose_lookahead(m.stamp);
+  if (leader_ != nullptr) {
+    lookahead_ = leader_->lookahead_ * lookahead_factor_;
+    trust_ = leader_->trust_;
+  } else {
+    const Intent intent = choose_intent(m.stamp);
+    lookahead_ = intent.lookahead;
+    trust_ = intent.trust;
+  }
 
   // the limits: the data sheet's, widened to what the stream shows the robot doing
   DriveLimits lim = sheet;
@@ -302,7 +358,7 @@ void PssPredictor::begin(const SyncMessage& m) {
   if (SpeedProfile::held(start) && params_.speed_time <= 0.0)
     speed_time_ = profile_.hold_persistence(start, cruise_, speed_time_, params_);
   residual_ = profile_.travel_residual(start, cruise_, speed_time_, params_);
-  control_.begin(m, {lim, window, cruise_, speed_time_, lookahead_}, profile_);
+  control_.begin(m, {lim, window, cruise_, speed_time_, lookahead_, trust_, flow()}, profile_);
 }
 
 Acceleration PssPredictor::command(const RobotState& s, std::int64_t k) {

@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstdlib>
+#include <limits>
 #include <numbers>
 
+#include "pss/predictor/flow_map.hpp"
 #include "pss/predictor/motion_model.hpp"
 #include "pss/predictor/planner.hpp"
 #include "pss/predictor/sensors.hpp"
@@ -19,8 +22,48 @@ constexpr double kStuckSlack = 1e-9;  // s: decisions counted by their period, n
 constexpr double kMostSlowFrom = 80.0 * std::numbers::pi / 180.0;
 // the goal counts as in sight when the planner's target is this close to it
 constexpr double kGoalInSight = 0.1;  // m
+// a plan ending this near the sync's goal ends at it (a ROS plan ends at the goal; a plan cut
+// short by its length does not)
+constexpr double kPlanEndsAtGoal = 0.5;  // m
 
 }  // namespace
+
+void RoutePursuit::reset(const Eigen::Vector2d& from, const std::vector<Eigen::Vector2d>& path) {
+  points_.assign(1, from);
+  for (const Eigen::Vector2d& q : path)
+    if ((q - points_.back()).norm() > 1e-9) points_.push_back(q);
+  along_.assign(1, 0.0);
+  for (std::size_t i = 1; i < points_.size(); ++i)
+    along_.push_back(along_.back() + (points_[i] - points_[i - 1]).norm());
+  progress_ = 0.0;
+  segment_ = 0;
+}
+
+Eigen::Vector2d RoutePursuit::at(double along) const {
+  if (points_.size() == 1 || along <= 0.0) return points_.front();
+  if (along >= along_.back()) return points_.back();
+  const auto hi = std::upper_bound(along_.begin(), along_.end(), along);
+  const std::size_t j = static_cast<std::size_t>(hi - along_.begin());
+  const double f = (along - along_[j - 1]) / (along_[j] - along_[j - 1]);
+  return points_[j - 1] + f * (points_[j] - points_[j - 1]);
+}
+
+Eigen::Vector2d RoutePursuit::pursue(const Eigen::Vector2d& p, double lookahead) {
+  // the nearest point of the segments from the progress on, within reach
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = segment_; i + 1 < points_.size() && along_[i] <= progress_ + kReach; ++i) {
+    const Eigen::Vector2d d = points_[i + 1] - points_[i];
+    const double f = std::clamp((p - points_[i]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+    const double along = std::max(progress_, along_[i] + f * d.norm());
+    const double miss = (at(along) - p).squaredNorm();
+    if (miss < best) {
+      best = miss;
+      progress_ = along;
+      segment_ = i;
+    }
+  }
+  return at(progress_ + lookahead);
+}
 
 RolloutControl::RolloutControl(const World& world, const ValueIterationPlanner& planner,
                                const PssParams& params)
@@ -42,6 +85,7 @@ void RolloutControl::begin(const SyncMessage& m, const RolloutStart& start,
   cruise_ = start.cruise;
   speed_time_ = start.speed_time;
   lookahead_ = start.lookahead;
+  flow_ = params_.flow ? start.flow : nullptr;
   at_goal_ = false;
   blocked_ = 0;
   value_function_.reset();
@@ -58,37 +102,79 @@ void RolloutControl::begin(const SyncMessage& m, const RolloutStart& start,
     dwa_limits_.v_max = std::max(dwa_limits_.v_max, sync_speed_);
   dwa_limits_.omega_max = std::max(dwa_limits_.omega_max, std::abs(sync_turn_));
 
-  // the goal, as the planner reaches it (a goal outside the grid counts as none)
-  if (m.goal) {
-    try {
-      value_function_ = planner_.value_function(*m.goal, Eigen::Vector2d(m.pose.x, m.pose.y));
-      const Eigen::Vector2d& snapped = value_function_->goal();
-      goal_ = (snapped - *m.goal).norm() <= world_.grid().cell_size() ? *m.goal : snapped;
-    } catch (const Error&) {
-      value_function_.reset();
+  // the robot's own plan, its end the goal unless the sync's goal lies beyond it; else the goal,
+  // as the planner reaches it
+  route_.clear();
+  beyond_route_.reset();
+  const Eigen::Vector2d at(m.pose.x, m.pose.y);
+  const bool goal = m.goal && start.trust != GoalTrust::none;
+  if (!m.path.empty()) {
+    route_.reset(at, m.path);
+    goal_ = route_.end();
+    if (goal && (*m.goal - route_.end()).norm() > kPlanEndsAtGoal) beyond_route_ = m.goal;
+  } else if (goal) {
+    plan_to(*m.goal, at);
+    // a robot driving away from the way to its goal is not driving the shortest way there: the
+    // goal says nothing of its way until it turns to it
+    if (value_function_ && start.trust == GoalTrust::while_headed &&
+        std::abs(m.v) >= params_.driving_speed) {
+      if (const auto t = planner_.target(*value_function_, at, params_.goal_gate_reach)) {
+        const double heading = m.v >= 0.0 ? m.pose.theta : m.pose.theta + std::numbers::pi;
+        const Eigen::Vector2d d = *t - at;
+        if (d.norm() > 1e-6 &&
+            std::abs(std::remainder(std::atan2(d.y(), d.x()) - heading, 2.0 * std::numbers::pi)) >
+                params_.goal_gate) {
+          value_function_.reset();
+          goal_.reset();
+        }
+      }
     }
   }
-  // standing at its goal: it leaves that stop as the stream has shown robots leave them
+  // standing at its goal: it leaves that stop as the stream has shown robots leave them (without
+  // a goal, standing where it is: it stays and leaves as robots without one do)
   departure_.reset();
   departure_from_.reset();
-  if (goal_ && std::abs(m.v) < params_.driving_speed &&
-      (Eigen::Vector2d(m.pose.x, m.pose.y) - *goal_).norm() <= SpeedProfile::kJitterMost)
+  const bool stands = std::abs(m.v) < params_.driving_speed;
+  if (stands && (!goal_ || (at - *goal_).norm() <= SpeedProfile::kJitterMost))
     drives_to_goal_ = false;
   if (params_.depart && !drives_to_goal_) {
     departure_ = profile.departure(cruise_, params_);
     if (departure_) departure_heading_ = m.pose.theta + m.omega * departure_->turn;
   }
-  // no goal: keep the sync's heading at the sync's speed
+  // no goal: keep the sync's heading, at its speed relaxing to the cruise speed as with one
   if (!goal_) {
     heading_ = Eigen::Vector2d(std::cos(m.pose.theta), std::sin(m.pose.theta));
-    dwa_limits_.v_max = sync_speed_;
+    at_goal_ = !drives_to_goal_;
   }
   target_ = next_target({m.pose.x, m.pose.y}, on_path_);
 }
 
+void RolloutControl::plan_to(const Eigen::Vector2d& goal, const Eigen::Vector2d& from) {
+  // (a goal outside the grid counts as none)
+  try {
+    value_function_ = planner_.value_function(goal, from);
+    const Eigen::Vector2d& snapped = value_function_->goal();
+    goal_ = (snapped - goal).norm() <= world_.grid().cell_size() ? goal : snapped;
+  } catch (const Error&) {
+    value_function_.reset();
+  }
+}
+
 std::optional<Eigen::Vector2d> RolloutControl::next_target(const Eigen::Vector2d& p,
-                                                         bool& on_path) const {
+                                                         bool& on_path) {
   on_path = false;
+  if (!route_.empty()) {
+    const Eigen::Vector2d t = route_.pursue(p, lookahead_);
+    // at the plan's end with the goal beyond it, the planner takes over from here
+    if (!(beyond_route_ && route_.left() <= lookahead_)) {
+      on_path = planner_.line_of_sight(p, t);
+      return t;
+    }
+    route_.clear();
+    goal_.reset();
+    plan_to(*beyond_route_, p);
+    beyond_route_.reset();
+  }
   if (value_function_) {
     const auto lookahead = params_.follow ? std::optional<double>(lookahead_) : std::nullopt;
     if (auto t = planner_.target(*value_function_, p, lookahead)) {
@@ -102,7 +188,15 @@ std::optional<Eigen::Vector2d> RolloutControl::next_target(const Eigen::Vector2d
     const double along = std::max(0.0, (p - *departure_from_).dot(*heading_));
     return *departure_from_ + (along + lookahead_) * *heading_;
   }
-  if (heading_) return p + kFarAway * *heading_;
+  if (heading_) {
+    // where robots drive a look-ahead on, turning the way they went
+    if (flow_ != nullptr) {
+      const double heading = std::atan2(heading_->y(), heading_->x());
+      if (const auto d = flow_->direction(p + lookahead_ * *heading_, heading, params_.flow_turn))
+        heading_ = Eigen::Vector2d(std::cos(*d), std::sin(*d));
+    }
+    return p + kFarAway * *heading_;
+  }
   return std::nullopt;
 }
 
@@ -119,8 +213,9 @@ std::pair<double, double> RolloutControl::desired(const RobotState& s, std::int6
 
   // speed: the sync's, relaxing to the cruise speed (without a goal: the sync's); the goal in
   // sight: no faster than stopping at it allows
-  double v =
-      heading_ ? sync_speed_ : cruise_ + (sync_speed_ - cruise_) * std::exp(-t / speed_time_);
+  // (departing from a stop: the speed learned for that)
+  double v = departure_from_ ? sync_speed_
+                             : cruise_ + (sync_speed_ - cruise_) * std::exp(-t / speed_time_);
   if (goal_ && target_ && (*target_ - *goal_).norm() < kGoalInSight) {
     const double to_stop = std::max(0.0, (p - *goal_).norm() - 0.5 * params_.goal_tolerance);
     v = std::min(v, std::sqrt(2.0 * lim.acc_v * to_stop));

@@ -276,9 +276,9 @@ std::optional<SpeedProfile::Departure> SpeedProfile::departure(double cruise,
     const Seen& a = syncs_[i - 1];
     const Seen& b = syncs_[i];
     const double dt = b.stamp - a.stamp;
-    if (a.v >= p.driving_speed || !(a.to_goal <= kJitterMost) || !(dt > 0.0) ||
-        dt > kPairGap)
-      continue;
+    // (standing without a goal: at a stop as much as one standing at its goal)
+    const bool at_stop = a.to_goal <= kJitterMost || std::isinf(a.to_goal);
+    if (a.v >= p.driving_speed || !at_stop || !(dt > 0.0) || dt > kPairGap) continue;
     const double dx = b.x - a.x, dy = b.y - a.y;
     pairs.push_back({dt, dx, dy, a.theta, a.turn, std::hypot(dx, dy) > kJitterMost});
     left += pairs.back().left;

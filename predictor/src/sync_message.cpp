@@ -61,6 +61,24 @@ bool valid_robot_id(std::string_view id) {
   });
 }
 
+// an optional array of at most `most` points {"x", "y"} of finite numbers (null: none)
+std::vector<Eigen::Vector2d> points_in(const json& j, const char* key, std::size_t most) {
+  std::vector<Eigen::Vector2d> points;
+  const json* a = field(j, key);
+  if (a == nullptr || a->is_null()) return points;
+  if (!a->is_array()) throw Error(std::string(key) + ": expected an array of points, got " + shown(*a));
+  if (a->size() > most)
+    throw Error(std::string(key) + ": at most " + std::to_string(most) + " points, got " +
+                std::to_string(a->size()));
+  points.reserve(a->size());
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const std::string where = std::string(key) + "[" + std::to_string(i) + "]";
+    const json& q = object((*a)[i], where);
+    points.emplace_back(number_in(q, "x", where), number_in(q, "y", where));
+  }
+  return points;
+}
+
 SyncMessage parse_sync(const json& j) {
   if (!j.is_object()) throw Error("expected a JSON object, got " + shown(j));
   SyncMessage m;
@@ -101,6 +119,9 @@ SyncMessage parse_sync(const json& j) {
     object(*g, "goal");
     m.goal = Eigen::Vector2d(number_in(*g, "x", "goal"), number_in(*g, "y", "goal"));
   }
+
+  // path: optional, the robot's own plan
+  m.path = points_in(j, "path", kMostPathPoints);
   return m;
 }
 
@@ -126,6 +147,10 @@ json to_json(const SyncMessage& m) {
   j["velocity"] = {{"v", m.v}, {"omega", m.omega}};
   j["acceleration"] = {{"v", m.acceleration.v}, {"omega", m.acceleration.omega}};
   if (m.goal) j["goal"] = {{"x", m.goal->x()}, {"y", m.goal->y()}};
+  if (!m.path.empty()) {
+    json& path = j["path"] = json::array();
+    for (const Eigen::Vector2d& q : m.path) path.push_back({{"x", q.x()}, {"y", q.y()}});
+  }
   return j;
 }
 

@@ -18,8 +18,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-COLOURS = {"true": "#222222", "pss": "#1f77b4", "extrapolation": "#d62728", "pursuit": "#2ca02c"}
-LABELS = {"true": "true robot", "pss": "PSS", "extrapolation": "extrapolation", "pursuit": "planner pursuit"}
+COLOURS = {"true": "#222222", "pss": "#1f77b4", "extrapolation": "#d62728", "pursuit": "#2ca02c",
+           "oracle": "#9467bd"}
+LABELS = {"true": "true robot", "pss": "PSS", "extrapolation": "extrapolation", "pursuit": "planner pursuit",
+          "oracle": "oracle (true route)"}
 
 
 def read_jsonl(path):

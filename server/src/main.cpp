@@ -3,6 +3,7 @@
 #include <exception>
 #include <iostream>
 
+#include "cli/args.hpp"
 #include "cli/commands.hpp"
 #include "pss/predictor/types.hpp"
 
@@ -38,6 +39,9 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[1], c.name) != 0) continue;
     try {
       return c.run(argc - 2, argv + 2);
+    } catch (const pss::cli::UsageError& e) {
+      std::cerr << "pss " << c.name << ": " << e.what() << "\n";
+      return 2;
     } catch (const pss::Error& e) {
       std::cerr << "pss " << c.name << ": " << e.what() << "\n";
       return 1;

@@ -126,6 +126,41 @@ TEST(GoalOracle, TheNextStopOrThePathAheadMetresOn) {
   EXPECT_NEAR(goals.goal_at(29.0).x(), 25.0, 1e-9);  // the end of the log
 }
 
+TEST(GoalOracle, EachRuleTellsItsGoalAndThePlanRunsToTheNextStop) {
+  // as above: drive along +x at 1 m/s to 10 m, stand 10..15 s, drive on to 25 m at 30 s
+  std::vector<TruthSample> truth;
+  double x = 0.0;
+  for (int i = 0; i <= 300; ++i) {
+    const double t = 0.1 * i;
+    const double v = (t >= 10.0 && t < 15.0) ? 0.0 : 1.0;
+    truth.push_back({t, {x, 0.0, 0.0}, v, 0.0});
+    x += 0.1 * v;
+  }
+  GoalParams p;
+  parse_goal_rule("stop", p);
+  p.plan = 3.0;
+  const GoalOracle stop(truth, p);
+  EXPECT_NEAR(stop.goal_for(0.0)->x(), 10.0, 1e-9);  // the next stop however far
+  EXPECT_NEAR(stop.goal_for(16.0)->x(), 25.0, 1e-9);
+  // the plan: every 0.5 m of the route and its end, at most 3 m (1e-9: the odometer's sums)
+  const auto route = stop.route_at(0.0);
+  ASSERT_EQ(route.size(), 6u);
+  EXPECT_NEAR(route.front().x(), 0.5, 1e-9);
+  EXPECT_NEAR(route.back().x(), 3.0, 1e-9);
+  // 1.2 m before the stop the plan ends there; standing at it, there is none
+  const auto last = stop.route_at(8.8);
+  ASSERT_FALSE(last.empty());
+  EXPECT_NEAR(last.back().x(), 10.0, 1e-9);
+  EXPECT_TRUE(stop.route_at(12.0).empty());
+  parse_goal_rule("none", p);
+  EXPECT_FALSE(GoalOracle(truth, p).goal_for(0.0));
+  parse_goal_rule("waypoint:4", p);
+  EXPECT_NEAR(GoalOracle(truth, p).goal_for(0.0)->x(), 4.0, 1e-9);
+  EXPECT_EQ(goal_rule_name(p), "waypoint:4");
+  for (const char* bad : {"waypoint:", "waypoint:0", "waypoint:-3", "waypoint:4m", "stops", ""})
+    EXPECT_THROW(parse_goal_rule(bad, p), Error) << bad;
+}
+
 TEST(SyncStreams, PacketsEveryPeriodPhaseShiftedWithSeededLoss) {
   const Drive d;
   const DenseTrajectory trajectory(d.corrected, d.odometry);

@@ -117,15 +117,45 @@ TEST_F(LCorridor, LearnsTheLookAheadThatPredictsTheStream) {
     }
     ASSERT_GE(learner.lookahead_pairs().size(), 50u);
     EXPECT_EQ(learner.lookahead(), lookahead);
+    EXPECT_EQ(learner.goal_trust(), GoalTrust::full);  // the robot drives to its goals
     double others = 0.0;
     for (const auto& pair : learner.lookahead_pairs()) {
-      ASSERT_EQ(pair.misses.size(), defaults.lookahead_candidates.size());
+      // the candidates trusting the goal, and the one trusting it while headed and none
+      ASSERT_EQ(pair.misses.size(), defaults.lookahead_candidates.size() + 2);
       EXPECT_EQ(pair.misses[truth], 0.0);  // the same computation as the robot's
       for (std::size_t k = 0; k < pair.misses.size(); ++k)
         if (k != truth) others += pair.misses[k];
     }
     EXPECT_GT(others, 0.1);  // metres: the corner told them apart
   }
+}
+
+TEST(PssPredictor, TrustInTheGoalFallsForARobotThatDoesNotDriveToIt) {
+  // a robot shuttling along a hall 40 m long at 0.4 m/s, a sync every 6 s, each telling a goal
+  // it never drives to: the hall's far corner behind it (a destination reached some other way)
+  const auto world = test::box_room(40.0f, 8.0f);
+  const ValueIterationPlanner planner(*world);
+  PssPredictor p(*world, planner);
+  double x = 4.0, dir = 1.0;
+  for (int i = 0; i < 60; ++i) {
+    const Eigen::Vector2d behind(dir > 0 ? 1.0 : 39.0, 7.0);
+    p.sync(sync_at(6.0 * i, {x, 4.0, dir > 0 ? 0.0 : std::numbers::pi}, 0.4, 0.0, behind));
+    // (before the look-ahead's pairs are enough to choose by, the goal is trusted while the
+    // robot drives the planner's way there)
+    if (i < static_cast<int>(PssParams{}.lookahead_min_pairs)) {
+      EXPECT_NE(p.goal_trust(), GoalTrust::full) << i;
+    }
+    x += dir * 2.4;
+    if (x > 36.0 || x < 4.0) dir = -dir;
+  }
+  // (it never drives the planner's way there: trusting the goal while headed is trusting none)
+  EXPECT_NE(p.goal_trust(), GoalTrust::full);
+  // so it drives on along the hall where heading for the goal would have turned it round: 6 s
+  // on, 2.4 m on along its heading (0.1 m: the window's speed grid about 0.4 m/s)
+  const SyncMessage& last = p.last_sync();
+  const PredictedState q = p.predict(last.stamp + 6.0);
+  const double along = std::cos(last.pose.theta) * (q.pose.x - last.pose.x);
+  EXPECT_NEAR(along, 2.4, 0.1);
 }
 
 TEST(PssPredictor, LearnsTheCruiseSpeedFromTheStream) {
@@ -260,7 +290,10 @@ TEST(PssPredictor, AHeldUpRobotStaysWhereTheStreamShowsHeldUpRobotsStaying) {
 TEST(PssPredictor, TheSpreadOfARolloutAtItsGoalGrowsAsRobotsGoOnFromTheirs) {
   const auto world = test::box_room(140.0f, 6.0f);
   const ValueIterationPlanner planner(*world);
-  PssPredictor p(*world, planner);
+  // (trusting its goals: the trust would learn that this robot goes on from them)
+  PssParams params;
+  params.goal_trust = false;
+  PssPredictor p(*world, planner, params);
   p.enable_spread(true);
   for (const auto& m : through_goals(20, true)) p.sync(m);
   const double newest = p.last_sync().stamp;

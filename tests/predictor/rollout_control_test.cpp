@@ -238,16 +238,31 @@ TEST(RolloutControl, AtItsGoalItBrakesWithoutAskingTheSensors) {
   EXPECT_EQ(*c.control.arrived(), 0.0);
 }
 
-TEST(RolloutControl, WithoutAGoalKeepsTheSyncsHeadingAndSpeed) {
+TEST(RolloutControl, WithoutAGoalKeepsTheSyncsHeadingItsSpeedRelaxingToTheCruiseSpeed) {
   const auto world = test::box_room(10.0f, 4.0f);
   const SyncMessage m = sync_at(0.0, {2.0, 2.0, 0.0}, 0.25, 0.0);
   Control c(*world, m);
   ASSERT_TRUE(c.control.target());
-  // far along the heading, and the window no faster than the sync
+  // far along the heading; right after the sync, its own speed, a second on relaxing towards
+  // the cruise speed of 0.4 m/s as with a goal (0.4 - 0.15 exp(-1 / 2))
   EXPECT_GT(c.control.target()->x(), 50.0);
-  EXPECT_EQ(c.control.window_limits().v_max, 0.25);
+  EXPECT_EQ(c.control.window_limits().v_max, 0.4);
   c.at(m.state(), 0);
-  EXPECT_EQ(c.control.last_decision().v, 0.25);
+  EXPECT_DOUBLE_EQ(c.control.last_decision().v, 0.25);
+  c.at({{2.25, 2.0, 0.0}, 0.25, 0.0}, 20);
+  EXPECT_NEAR(c.control.last_decision().v, 0.4 - 0.15 * std::exp(-0.5), 1e-9);
+}
+
+TEST(RolloutControl, StandingWithoutAGoalItStays) {
+  // (the stream has shown no robot leaving a stop: it stays for good)
+  const auto world = test::box_room(10.0f, 4.0f);
+  const SyncMessage m = sync_at(0.0, {2.0, 2.0, 0.0}, 0.0, 0.0);
+  Control c(*world, m);
+  const auto stays = c.control.at_stop(m.state(), 0);
+  ASSERT_TRUE(stays);
+  EXPECT_EQ(stays->v, 0.0);
+  EXPECT_TRUE(c.control.at_goal());
+  EXPECT_FALSE(c.control.arrived());  // it did not drive there
 }
 
 }  // namespace

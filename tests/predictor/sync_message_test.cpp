@@ -18,7 +18,8 @@ const char* kFull = R"({"robot": "rhino", "stamp": 120.25, "seq": 42,
   "pose": {"x": 3.10, "y": -1.25, "theta": 1.571},
   "velocity": {"v": 0.35, "omega": 0.10},
   "acceleration": {"v": 0.0, "omega": -0.05},
-  "goal": {"x": 12.0, "y": 4.5}})";
+  "goal": {"x": 12.0, "y": 4.5},
+  "path": [{"x": 3.5, "y": -1.0}, {"x": 6.0, "y": 0.5}, {"x": 12.0, "y": 4.5}]})";
 
 json minimal() {
   return json::parse(R"({"stamp": 1.5, "pose": {"x": 1, "y": 2, "theta": 0.5},
@@ -167,12 +168,39 @@ TEST(SyncMessage, RoundTripsThroughJsonExactly) {
   EXPECT_EQ(back.omega, m.omega);
   EXPECT_EQ(back.acceleration.omega, m.acceleration.omega);
   EXPECT_EQ(back.goal, m.goal);
+  ASSERT_EQ(m.path.size(), 3u);
+  EXPECT_EQ(back.path, m.path);
   // optional fields stay absent
   const json j = to_json(parse_sync(minimal()));
   EXPECT_FALSE(j.contains("robot"));
   EXPECT_FALSE(j.contains("seq"));
   EXPECT_FALSE(j.contains("goal"));
+  EXPECT_FALSE(j.contains("path"));
   EXPECT_TRUE(j.contains("acceleration"));
+}
+
+TEST(SyncMessage, APathIsAnArrayOfAtMostAThousandFinitePoints) {
+  json j = minimal();
+  j["path"] = json::array();
+  for (int i = 0; i < 1000; ++i) j["path"].push_back({{"x", 0.25 * i}, {"y", 1.0}});
+  EXPECT_EQ(parse_sync(j).path.size(), 1000u);
+  EXPECT_EQ(parse_sync(j).path[999], Eigen::Vector2d(249.75, 1.0));
+  j["path"].push_back({{"x", 0.0}, {"y", 0.0}});
+  EXPECT_EQ(error_of(j), "path: at most 1000 points, got 1001");
+  j = minimal();
+  j["path"] = {{{"x", 1.0}, {"y", std::numeric_limits<double>::quiet_NaN()}}};
+  EXPECT_EQ(error_of(j), "path[0].y: expected a finite number, got null");
+  j["path"] = {{{"x", 1.0}}};
+  EXPECT_EQ(error_of(j), "path[0].y: missing (required)");
+  j["path"] = "north";
+  EXPECT_EQ(error_of(j), "path: expected an array of points, got \"north\"");
+  j["path"] = {1.0, 2.0};
+  EXPECT_EQ(error_of(j), "path[0]: expected an object, got 1.0");
+  // null and [] are no plan
+  j["path"] = nullptr;
+  EXPECT_TRUE(parse_sync(j).path.empty());
+  j["path"] = json::array();
+  EXPECT_TRUE(parse_sync(j).path.empty());
 }
 
 TEST(SyncLogFile, ReadsLinesAndSkipsBlankOnes) {

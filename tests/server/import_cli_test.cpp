@@ -13,6 +13,7 @@
 #include <numbers>
 #include <set>
 
+#include "pss/predictor/sync_message.hpp"
 #include "server/run_process.hpp"
 #include "test_util.hpp"
 
@@ -313,6 +314,49 @@ TEST(ImportCli, BadLogsAreOneLineNamingTheFileAndLine) {
   const auto loss = run_pss("import carmen " + test::write_file("g.log", good) + " --out " +
                             out.string() + " --loss 1");
   EXPECT_NE(loss.err.find("--loss must lie in [0, 1)"), std::string::npos) << loss.err;
+}
+
+TEST_F(ImportedRoom, TheGoalsAndThePlanAreWhatTheRuleSays) {
+  const fs::path out = dir_.parent_path() / "regimes";
+  // no goal at all
+  auto r = run_pss("import carmen " + log_ + " --out " + (out / "none").string() +
+                   " --runs 1 --goals none");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const auto& m : read_sync_log(out / "none" / "runs" / "0" / "syncs.jsonl")) {
+    EXPECT_FALSE(m.goal);
+    EXPECT_TRUE(m.path.empty());
+  }
+  // the next stop, and the route towards it at most 5 m, a point every 0.5 m
+  r = run_pss("import carmen " + log_ + " --out " + (out / "plan").string() +
+              " --runs 1 --goals stop --plan 5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto syncs = read_sync_log(out / "plan" / "runs" / "0" / "syncs.jsonl");
+  std::size_t with_plan = 0;
+  for (const auto& m : syncs) {
+    ASSERT_TRUE(m.goal);
+    if (m.path.empty()) continue;
+    ++with_plan;
+    EXPECT_LE(m.path.size(), 10u);
+    // each point 0.5 m on along the route (the room robot's path bends: no farther apart than
+    // that, and the first no farther than that from the pose)
+    EXPECT_LE(std::hypot(m.path[0].x() - m.pose.x, m.path[0].y() - m.pose.y), 0.5 + 1e-6);
+    for (std::size_t i = 1; i < m.path.size(); ++i)
+      EXPECT_LE((m.path[i] - m.path[i - 1]).norm(), 0.5 + 1e-6);
+  }
+  EXPECT_GT(with_plan, syncs.size() / 2);
+  const auto import = nlohmann::json::parse(std::ifstream(out / "plan" / "import.json"));
+  EXPECT_EQ(import["goals"], "stop");
+  EXPECT_EQ(import["plan"], 5.0);
+  // --ahead is --goals waypoint:M, and the two together say the same thing twice: exit 2
+  r = run_pss("import carmen " + log_ + " --out " + (out / "both").string() +
+              " --goals stop --ahead 8");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(test::line_count(r.err), 1) << r.err;
+  for (const char* bad : {"--goals sometimes", "--goals waypoint:-1", "--plan -1", "--plan x"}) {
+    r = run_pss("import carmen " + log_ + " --out " + (out / "bad").string() + " " + bad);
+    EXPECT_EQ(r.code, 1) << bad;
+    EXPECT_EQ(test::line_count(r.err), 1) << bad << ": " << r.err;
+  }
 }
 
 TEST(ImportCli, TheSharedLogsImport) {

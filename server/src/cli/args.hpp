@@ -18,6 +18,12 @@ struct OptionSpec {
   bool repeatable = false;
 };
 
+// Options that contradict each other: `pss` exits 2 for it (1 for other bad input).
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
+
 class Args {
  public:
   // Parses argv (after the subcommand). Throws pss::Error on unknown options, missing values or

@@ -43,12 +43,19 @@ std::vector<OptionSpec> import_specs() {
       {"period", "S", "seconds between packets sent (default 6)"},
       {"loss", "P", "probability that a packet is lost (default 0.25)"},
       {"seed", "S", "seed of the losses (default 1)"},
-      {"ahead", "M", "a goal farther along the path than the next stop is this far on (default 8)"},
+      {"goals", "RULE",
+       "the goal each sync tells: waypoint:M (the next stop, or the path's point M m on when that "
+       "is nearer; default waypoint:8), stop (the next stop however far) or none"},
+      {"plan", "M",
+       "each sync also carries the robot's route towards its next stop, at most M m, a point "
+       "every 0.5 m (default 0: none)"},
+      {"ahead", "M", "the same as --goals waypoint:M (not with --goals)"},
   };
 }
 
 const char* const kImportSynopsis =
-    "--out DIR [--runs 6] [--period 6] [--loss 0.25] [--seed 1] [--ahead 8]";
+    "--out DIR [--runs 6] [--period 6] [--loss 0.25] [--seed 1] [--goals waypoint:8|stop|none] "
+    "[--plan M]";
 
 // The log (the one argument that is not an option) and the options after it; nullptr for the
 // log when --help is all there is.
@@ -77,9 +84,7 @@ SyncStreamParams stream_params(const Args& args, const fs::path& log) {
   params.period = packets.period;
   params.loss = packets.loss;
   params.seed = packets.seed;
-  params.goals.ahead = args.number_or("ahead", params.goals.ahead);
-  if (!(params.goals.ahead > 0.0 && params.goals.ahead <= 1000.0))
-    throw Error("--ahead must lie in (0, 1000] m");
+  intent_options(args, params.goals);
   params.robot = robot_id(log);
   return params;
 }
@@ -161,6 +166,8 @@ int write_import(ImportedLog log, SyncStreamParams params, const fs::path& out) 
   j["loss"] = params.loss;
   j["seed"] = params.seed;
   j["ahead"] = params.goals.ahead;
+  j["goals"] = goal_rule_name(params.goals);
+  j["plan"] = params.goals.plan;
   j["syncs_per_run"] = nlohmann::ordered_json::array();
   for (const auto& s : streams) j["syncs_per_run"].push_back(s.size());
   std::ofstream file(out / "import.json");

@@ -164,7 +164,8 @@ fs::path plot_script() {
 void append_evaluation_options(std::vector<OptionSpec>& specs) {
   specs.push_back(
       {"predictors", "LIST",
-       "comma-separated predictors to score (default pss,extrapolation; also pursuit)"});
+       "comma-separated predictors to score (default pss,extrapolation; also pursuit, and oracle: "
+       "the true route at the newest sync's speed, a reference only an evaluation has)"});
   specs.push_back({"rate", "HZ", "predictions per second of the truth (default 10)"});
   specs.push_back({"spread", "", "ask PSS for its uncertainty and score its calibration"});
 }
@@ -175,8 +176,9 @@ EvaluationParams evaluation_params(const Args& args) {
     p.predictors.clear();
     std::stringstream list(args.string("predictors"));
     for (std::string name; std::getline(list, name, ',');) {
-      if (name != "pss" && name != "extrapolation" && name != "pursuit")
-        throw Error("--predictors: unknown predictor '" + name + "' (pss, extrapolation, pursuit)");
+      if (name != "pss" && name != "extrapolation" && name != "pursuit" && name != "oracle")
+        throw Error("--predictors: unknown predictor '" + name +
+                    "' (pss, extrapolation, pursuit, oracle)");
       if (std::find(p.predictors.begin(), p.predictors.end(), name) != p.predictors.end())
         throw Error("--predictors: '" + name + "' given twice");
       p.predictors.push_back(name);
@@ -187,6 +189,25 @@ EvaluationParams evaluation_params(const Args& args) {
   if (!(p.rate > 0.0 && p.rate <= 100.0)) throw Error("--rate must lie in (0, 100] Hz");
   p.spread = args.flag("spread");
   return p;
+}
+
+void intent_options(const Args& args, GoalParams& goals) {
+  if (args.has("ahead") && args.has("goals"))
+    throw UsageError("--ahead and --goals both say what goal the syncs carry: give one");
+  if (args.has("goals")) {
+    try {
+      parse_goal_rule(args.string("goals"), goals);
+    } catch (const Error& e) {
+      throw Error(std::string("--goals: ") + e.what());
+    }
+  }
+  if (args.has("ahead")) {
+    goals.rule = GoalRule::waypoint;
+    goals.ahead = args.number("ahead");
+    if (!(goals.ahead > 0.0 && goals.ahead <= 1000.0)) throw Error("--ahead must lie in (0, 1000] m");
+  }
+  goals.plan = args.number_or("plan", 0.0);
+  if (!(goals.plan >= 0.0 && goals.plan <= 1000.0)) throw Error("--plan must lie in [0, 1000] m");
 }
 
 PacketOptions packet_options(const Args& args, PacketOptions p) {

@@ -10,6 +10,7 @@
 
 #include "cli/args.hpp"
 #include "pss/predictor/evaluation.hpp"
+#include "pss/predictor/log_import.hpp"
 
 namespace pss::cli {
 
@@ -26,6 +27,11 @@ struct PacketOptions {
   std::uint64_t seed = 1;
 };
 PacketOptions packet_options(const Args& args, PacketOptions defaults);
+
+// --goals, --plan (and --ahead, the old form of --goals waypoint:M): what the robot's syncs tell
+// of its intent, for `pss import` and `pss experiment`; --ahead together with --goals is a
+// UsageError
+void intent_options(const Args& args, GoalParams& goals);
 
 // A truth log and a sync log (`pss predict`'s input); throw pss::Error when they cannot be
 // written

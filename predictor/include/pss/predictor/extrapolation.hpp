@@ -11,7 +11,8 @@
 // PursuitPredictor: a planner-pursuit baseline, to show what the full scheme earns over a
 // simple one: the grid shortest path from the sync's pose to its goal, followed by pure pursuit
 // at the speed seen in the sync, starting with the sync's turn rate, braking to stop at the
-// goal; no sensors and no collision avoidance. Without a goal (or a path) it extrapolates.
+// goal; no sensors and no collision avoidance. A sync that carries the robot's own plan (`path`)
+// has that followed instead, to its end. Without a goal or a plan (or a path) it extrapolates.
 #pragma once
 
 #include <Eigen/Core>

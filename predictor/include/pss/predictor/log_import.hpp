@@ -94,21 +94,44 @@ struct ScanMap {
 ScanMap build_scan_map(const std::vector<RangeScan>& scans, const std::vector<TruthSample>& path,
                        const ScanMapParams& params = {});
 
-// Where the robot was driving at each time (DESIGN.md): the next place it stops — its speed
-// below `stop_speed` for at least `stop_time` — or, when that is farther along its path than
-// `ahead` metres, the point of its path `ahead` metres on.
+// What a robot tells of its intent (DESIGN.md, "Real robot logs"), from its true path: the goal
+// in each sync by `rule` — waypoint: the next place it stops (its speed below `stop_speed` for at
+// least `stop_time`) or, when that is farther along its path than `ahead` metres, the point of its
+// path `ahead` metres on; stop: the next place it stops however far; none: no goal — and, with
+// `plan` > 0, its route towards the next stop, at most `plan` metres, a point every
+// `plan_spacing` metres (what an autonomous robot's global plan tells).
+enum class GoalRule { waypoint, stop, none };
 struct GoalParams {
+  GoalRule rule = GoalRule::waypoint;
   double ahead = 8.0;
+  double plan = 0.0;
+  double plan_spacing = 0.5;
   double stop_speed = 0.05;
   double stop_time = 2.0;
 };
+// "waypoint:M", "stop" or "none" into `params` (rule and ahead); throws pss::Error otherwise
+void parse_goal_rule(const std::string& text, GoalParams& params);
+std::string goal_rule_name(const GoalParams& params);  // as parse_goal_rule reads it
+
 class GoalOracle {
  public:
   GoalOracle(const std::vector<TruthSample>& truth, const GoalParams& params);
+  // the goal of the rule at t (none for `none`)
+  std::optional<Eigen::Vector2d> goal_for(double t) const;
+  // the waypoint rule's goal at t
   Eigen::Vector2d goal_at(double t) const;
+  // the route from the pose at t towards the next stop, at most `plan` metres: a point every
+  // `plan_spacing` metres of the path, and its end (empty where the robot stands at the stop)
+  std::vector<Eigen::Vector2d> route_at(double t) const;
   std::size_t stops() const { return stops_.size(); }
 
  private:
+  std::size_t sample_at(double t) const;
+  // the stop the robot is at or drives to from sample i
+  const std::pair<std::size_t, std::size_t>& stop_after(std::size_t i) const;
+  // the point of the path `metres` along it (by the odometer) between samples i and j
+  Eigen::Vector2d along(std::size_t i, std::size_t j, double metres) const;
+
   const std::vector<TruthSample>& truth_;
   GoalParams params_;
   std::vector<double> odometer_;                            // metres driven up to each sample

@@ -11,6 +11,11 @@
 
 namespace pss {
 
+// How far a rollout trusts the sync's goal: it heads for it (full); it heads for it while the
+// robot drives the planner's way there, within goal_gate of its heading, and otherwise as without
+// a goal (while_headed); it heads for none.
+enum class GoalTrust { full, while_headed, none };
+
 struct PssParams {
   double step = 0.05;           // seconds per odometry step (3.1); divides dwa.period
   DwaParams dwa;                // decisions at 4 Hz
@@ -31,6 +36,21 @@ struct PssParams {
   std::size_t lookahead_pairs = 128;
   std::size_t lookahead_min_pairs = 32;  // before these, follow_lookahead (a short run's few
                                          // pairs choose by chance)
+  // trust in the goal: the shadows also roll out from each sync trusting the goal only while the
+  // robot drives the planner's way there, and as if it had none, and the one that predicted the
+  // stream best steers the rollout from a sync (a robot that does not drive the shortest way to
+  // its destination: the destination must not make it worse); while_headed until the stream has
+  // shown lookahead_min_pairs pairs
+  bool goal_trust = true;
+  GoalTrust trust = GoalTrust::full;  // a shadow's (its candidates cleared)
+  std::size_t trust_min_pairs = 3;     // before lookahead_min_pairs, the trust alone is chosen
+  double goal_gate = 0.25 * std::numbers::pi;  // rad
+  double goal_gate_reach = 3.0;               // m along the planner's path: its way there
+  // where robots drive (flow_map.hpp), learned from the last flow_history syncs: a rollout
+  // without a goal turns, at most flow_turn (rad) from its heading, the way robots went before
+  bool flow = true;
+  std::size_t flow_history = 512;
+  double flow_turn = 0.6 * std::numbers::pi;
   double speed_time = 0.0;  // s: the sync's speed relaxes to the cruise speed; 0: learned
   // s: once the dynamic window has not let the robot drive this long while the command towards
   // a point of the planner's path would, it takes that command (0: never)

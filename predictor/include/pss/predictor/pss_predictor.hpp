@@ -20,6 +20,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <deque>
 #include <limits>
 #include <memory>
@@ -27,6 +28,7 @@
 #include <vector>
 
 #include "pss/predictor/dynamic_window.hpp"
+#include "pss/predictor/flow_map.hpp"
 #include "pss/predictor/predictor.hpp"
 #include "pss/predictor/pss_params.hpp"
 #include "pss/predictor/rng.hpp"
@@ -56,13 +58,15 @@ class PssPredictor : public RolloutPredictor {
   // the profile's history, and before it the syncs of the look-ahead's pairs and of the
   // calibration's pairs
   std::size_t learning_window() const override {
-    return params_.history + params_.lookahead_pairs + params_.calibration_pairs + 1;
+    return std::max(pairs_window(), params_.flow ? params_.flow_history + 1 : 0);
   }
   void enable_spread(bool on) override;
   PredictedState predict(double t) override;
 
   const PssParams& params() const { return params_; }
   const SpeedProfile& profile() const { return profile_; }
+  // where this robot has driven (none without params().flow)
+  const FlowMap* flow() const { return flow_ ? flow_.get() : flow_source_; }
   // the limits the rollout drives with: the data sheet's, widened where the stream shows more
   const DwaLimits& dwa_limits() const { return control_.window_limits(); }
   double cruise_speed() const { return cruise_; }
@@ -79,8 +83,18 @@ class PssPredictor : public RolloutPredictor {
     std::vector<double> misses;
   };
   const std::deque<LookaheadPair>& lookahead_pairs() const { return lookahead_pairs_; }
-  // the look-ahead (m) the rollout from the newest sync steers with
+  // the look-ahead (m) the rollout from the newest sync steers with, and whether it heads for
+  // the sync's goal (trust in the goal)
   double lookahead() const { return lookahead_; }
+  GoalTrust goal_trust() const { return trust_; }
+  // what the shadows roll out, one per candidate: the look-ahead candidates trusting the goal,
+  // then (goal_trust) the default look-ahead trusting it while headed and trusting none;
+  // LookaheadPair::misses in this order
+  struct Intent {
+    double lookahead;
+    GoalTrust trust;
+  };
+  std::vector<Intent> intents() const;
   const std::deque<CalibrationPair>& calibration() const { return calibration_.pairs(); }
   double spread_scale(double h) const { return calibration_.scale(h); }
   double factor_trend(double h) const { return calibration_.factor_trend(h); }
@@ -122,13 +136,18 @@ class PssPredictor : public RolloutPredictor {
   std::optional<CalibrationPair> calibration_error(const SyncMessage& next);
   // brings the calibration up to the pair ending with `m`, before `m` is synced
   void calibrate(const SyncMessage& m);
+  // the syncs the calibration and the look-ahead keep
+  std::size_t pairs_window() const {
+    return params_.history + params_.lookahead_pairs + params_.calibration_pairs + 1;
+  }
+  void learn_flow(const SyncMessage& m);
   // whether this predictor learns the look-ahead itself (the main rollout of a live predictor,
   // not a member, a shadow or a calibration's replay)
   bool learns_lookahead() const;
   // brings the look-ahead's pairs up to the pair ending with `m`, before `m` is synced
   void cover_lookahead(const SyncMessage& m);
-  // the look-ahead for a rollout from a sync stamped `stamp`
-  double choose_lookahead(double stamp) const;
+  // the look-ahead and the goal's trust for a rollout from a sync stamped `stamp`
+  Intent choose_intent(double stamp) const;
 
   const World& world_;
   const ValueIterationPlanner& planner_;
@@ -138,11 +157,15 @@ class PssPredictor : public RolloutPredictor {
   SensorReadings readings_;
   RolloutControl control_;
   SpeedProfile profile_;
+  // where robots drive: this predictor's own (the main rollout's), or
+  // the one of the predictor it rolls out for (a member, shadow or replay)
+  std::unique_ptr<FlowMap> flow_;
+  const FlowMap* flow_source_ = nullptr;
   std::vector<std::unique_ptr<PssPredictor>> ensemble_;  // empty until the spread is asked for
   bool spread_ = false;
   // the calibration (main rollout only): the learning window's syncs, the errors of the recent
   // pairs, the newest stamp they cover, whether this rollout is the one from the newest sync
-  std::deque<SyncMessage> window_syncs_;
+  std::deque<SyncMessage> window_syncs_;  // the calibration's and the look-ahead's
   SpreadCalibration calibration_;
   bool rolled_from_newest_ = false;
   bool replaying_ = false;  // a replay of the calibration's pairs, not calibrated itself
@@ -157,7 +180,8 @@ class PssPredictor : public RolloutPredictor {
   const PssPredictor* leader_ = nullptr;
   double lookahead_factor_ = 1.0;
   const std::deque<LookaheadPair>* lookahead_source_ = nullptr;
-  double lookahead_ = 0.0;  // this rollout's
+  double lookahead_ = 0.0;      // this rollout's
+  GoalTrust trust_ = GoalTrust::full;  // this rollout's
   // the rollout's state besides the robot's and its control's
   Rng rng_{0};
   double cruise_ = 0.0, speed_time_ = 0.0;  // learned, for this rollout

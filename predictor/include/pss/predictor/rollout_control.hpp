@@ -11,7 +11,16 @@
 // than the footprint and its safety margin, a passage the map's noise narrows: the real robot got
 // through) gives way to that command until it admits one again; never towards a goal the planner
 // has no path to, nor along a departure's ray. Without a goal it keeps the sync's heading and
-// speed, the window slowing it before walls and steering round them.
+// speed, the window slowing it before walls and steering round them, and turns where robots
+// were seen turning (flow_map.hpp): at each decision its heading becomes the direction robots
+// drove in a look-ahead on, of those within flow_turn of it.
+//
+// A sync that carries the robot's own plan (`path`: its planner made it, so it is not planned
+// again) has that plan followed in place of the planner's path: the point a look-ahead on from the
+// nearest point of the plan is pursued, the window avoiding what is in the way, and the command
+// given way to only where that point is in line of sight through the planner's free cells (a plan
+// through a wall is followed where it can be). Its end is the goal, unless the sync's goal lies
+// beyond it: then the planner takes over there.
 //
 // Within the tolerance of its goal the robot stops and stays, unless it was standing at its goal
 // when synced and the stream has shown how it leaves its stops (SpeedProfile::departure): then it
@@ -25,6 +34,7 @@
 #include <memory>
 #include <optional>
 #include <utility>
+#include <vector>
 
 #include "pss/predictor/dynamic_window.hpp"
 #include "pss/predictor/pss_params.hpp"
@@ -34,6 +44,7 @@
 
 namespace pss {
 
+class FlowMap;
 class World;
 class ValueFunction;
 class ValueIterationPlanner;
@@ -46,6 +57,29 @@ struct RolloutStart {
   double cruise = 0.0;      // m/s
   double speed_time = 1.0;  // s: the sync's speed relaxes to the cruise speed this fast
   double lookahead = 1.5;   // m: the path point steered for
+  GoalTrust trust = GoalTrust::full;  // in the sync's goal (its plan is trusted whatever this says)
+  const FlowMap* flow = nullptr;  // where robots drive, for a rollout without a goal
+};
+
+// A polyline pursued from its point nearest the robot, that point only ever moving on.
+class RoutePursuit {
+ public:
+  void reset(const Eigen::Vector2d& from, const std::vector<Eigen::Vector2d>& path);
+  void clear() { points_.clear(); }
+  bool empty() const { return points_.empty(); }
+  // the point `lookahead` metres on from the route's point nearest p (among those at most
+  // `kReach` metres on from the last), which becomes the progress made
+  Eigen::Vector2d pursue(const Eigen::Vector2d& p, double lookahead);
+  double left() const { return along_.empty() ? 0.0 : along_.back() - progress_; }  // metres
+  const Eigen::Vector2d& end() const { return points_.back(); }
+
+ private:
+  Eigen::Vector2d at(double along) const;  // the route's point `along` metres on
+  static constexpr double kReach = 3.0;    // m: how far on the nearest point is looked for
+  std::vector<Eigen::Vector2d> points_;
+  std::vector<double> along_;  // metres from the first point to each
+  double progress_ = 0.0;
+  std::size_t segment_ = 0;  // the segment the progress lies on
 };
 
 class RolloutControl {
@@ -77,13 +111,15 @@ class RolloutControl {
   double point_range() const { return window_.point_range(); }
 
  private:
-  // where to head from p: the planner's target (on_path: true), else the goal, else far along
-  // the sync's heading
-  std::optional<Eigen::Vector2d> next_target(const Eigen::Vector2d& p, bool& on_path) const;
+  // where to head from p: the plan's point (on_path: in line of sight), the planner's target
+  // (on_path: true), else the goal, else far along the sync's heading
+  std::optional<Eigen::Vector2d> next_target(const Eigen::Vector2d& p, bool& on_path);
   // the velocities the robot would command k steps after the sync, without obstacles
   std::pair<double, double> desired(const RobotState& s, std::int64_t k) const;
   // the share of the speed kept with `bearing_error` (rad) to the target (slow_in_turns)
   double turn_slowing(double bearing_error) const;
+  // the goal `goal` as the planner reaches it from `from` (none outside the grid)
+  void plan_to(const Eigen::Vector2d& goal, const Eigen::Vector2d& from);
 
   const World& world_;
   const ValueIterationPlanner& planner_;
@@ -97,7 +133,10 @@ class RolloutControl {
   std::shared_ptr<const ValueFunction> value_function_;
   std::optional<Eigen::Vector2d> goal_;     // as the planner snapped it
   std::optional<Eigen::Vector2d> heading_;  // no goal: the direction to keep
+  const FlowMap* flow_ = nullptr;
   std::optional<Eigen::Vector2d> target_;
+  RoutePursuit route_;                       // the sync's own plan, while it is followed
+  std::optional<Eigen::Vector2d> beyond_route_;  // the sync's goal, beyond the plan's end
   DwaDecision decision_;
   Acceleration acc_;
   double sync_speed_ = 0.0, sync_turn_ = 0.0;  // the sync's own motion, within the limits

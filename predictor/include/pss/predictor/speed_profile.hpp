@@ -50,6 +50,7 @@ class SpeedProfile {
   // the mean speed between consecutive syncs (their distance over their time apart), over the
   // pairs that drive at both ends; `fallback` until there are min_samples of them.
   double speed_persistence(double cruise, double fallback, const PssParams& p) const;
+
   // The same over the pairs whose first sync is held up or stuck (stands farther than 0.3 m from
   // its goal: blocked, or turning towards it), the model's travel no farther than the goal: how
   // soon such a robot gets going (a candidate of 1e9 s: it stays); `fallback` until there are

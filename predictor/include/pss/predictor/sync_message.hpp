@@ -8,8 +8,11 @@
 //    "pose": {"x": 3.10, "y": -1.25, "theta": 1.571},
 //    "velocity": {"v": 0.35, "omega": 0.10},
 //    "acceleration": {"v": 0.0, "omega": -0.05},
-//    "goal": {"x": 12.0, "y": 4.5}}
-// `stamp`, `pose` and `velocity` are required, the rest optional, unknown fields ignored. A log
+//    "goal": {"x": 12.0, "y": 4.5},
+//    "path": [{"x": 3.5, "y": -1.2}, {"x": 4.0, "y": -1.0}, ..]}
+// `stamp`, `pose` and `velocity` are required, the rest optional, unknown fields ignored. `path`
+// is the robot's own plan in the map frame from its pose on (ROS: the global planner's
+// nav_msgs/Path; VDA 5050: the order's nodes in sequence), at most kMostPathPoints points. A log
 // is a `.jsonl` file of such objects, one a line, in the order they arrived. Stamps may be Unix
 // times (about 1.7e9 s): they stay doubles, and time differences are taken as (t - stamp) first.
 #pragma once
@@ -38,9 +41,13 @@ struct SyncMessage {
   double omega = 0.0;                   //             rotational, rad/s
   Acceleration acceleration;            // commanded accelerations, 0 when absent
   std::optional<Eigen::Vector2d> goal;  // the planner's current goal, when it has one
+  std::vector<Eigen::Vector2d> path;    // the robot's own plan, when it sends one (empty: none)
 
   RobotState state() const { return {pose, v, omega}; }
 };
+
+// the most points a sync's `path` may have
+inline constexpr std::size_t kMostPathPoints = 1000;
 
 // Whether `id` is a valid robot id: [A-Za-z0-9_-]{1,64}.
 bool valid_robot_id(std::string_view id);
