@@ -12,6 +12,7 @@ add_library(pss_predictor
   src/motion_model.cpp
   src/occupancy_grid.cpp
   src/planner.cpp
+  src/planner_cache.cpp
   src/predictor.cpp
   src/pss_predictor.cpp
   src/rollout_control.cpp

@@ -2,18 +2,15 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <bit>
 #include <cassert>
 #include <cmath>
 #include <limits>
-#include <list>
 #include <mutex>
 #include <sstream>
-#include <unordered_map>
 #include <utility>
 
-#include "pss/predictor/lru_cache.hpp"
+#include "pss/predictor/planner_cache.hpp"
 #include "pss/predictor/types.hpp"
 
 namespace pss {
@@ -272,21 +269,6 @@ std::size_t ValueFunction::bytes() const {
 // ---------------------------------------------------------------------------------------------
 // ValueIterationPlanner
 
-struct ValueIterationPlanner::Cache {
-  std::mutex mutex;
-  LruCache<std::size_t, std::shared_ptr<const ValueFunction>> lru;  // by goal cell; cost: bytes
-  // every value function handed out, by goal cell, while anyone holds it
-  std::unordered_map<std::size_t, std::weak_ptr<const ValueFunction>> handed_out;
-  // the count and size of those alive, kept by their deleters (shared: a value function may
-  // outlive the planner's cache only in a caller's bug, but its deleter must not dangle)
-  struct Alive {
-    std::atomic<std::size_t> count{0}, bytes{0};
-  };
-  std::shared_ptr<Alive> alive = std::make_shared<Alive>();
-  std::size_t hits = 0;
-  std::size_t misses = 0;
-};
-
 // The grids computations run in, kept between them: every value kUnreached and every bucket
 // empty while idle.
 struct ValueIterationPlanner::Scratch {
@@ -299,7 +281,7 @@ struct ValueIterationPlanner::Scratch {
 };
 
 ValueIterationPlanner::ValueIterationPlanner(const World& world, PlannerParams params)
-    : params_(params), cache_(std::make_unique<Cache>()), scratch_(std::make_unique<Scratch>()) {
+    : params_(params), scratch_(std::make_unique<Scratch>()) {
   // check the parameters
   const auto bad = [](const char* what) { throw Error(std::string("planner: ") + what); };
   if (!std::isfinite(params_.inflation)) bad("inflation must be a finite number");
@@ -363,6 +345,8 @@ ValueIterationPlanner::ValueIterationPlanner(const World& world, PlannerParams p
     }
   }
   map_ = std::move(map);
+  cache_ = std::make_unique<ValueFunctionCache>(
+      static_cast<std::size_t>(params_.cache_budget_mib * 1024.0 * 1024.0), params_.bounded_margin);
 }
 
 ValueIterationPlanner::~ValueIterationPlanner() = default;
@@ -510,78 +494,17 @@ std::shared_ptr<const ValueFunction> ValueIterationPlanner::value_function(
 
 std::shared_ptr<const ValueFunction> ValueIterationPlanner::cached(
     const Eigen::Vector2d& goal, const Eigen::Vector2d* from) const {
-  // what a cached value function must cover: everything, or `from` with room to spare
-  auto covers = [&](const ValueFunction& vf) {
-    if (vf.complete()) return true;
-    if (from == nullptr) return false;
-    const double v = vf.value_at(*from);
-    return std::isfinite(v) && v <= vf.bound() - 0.5 * params_.bounded_margin;
-  };
-  Cache& cache = *cache_;
-  const auto budget = static_cast<std::size_t>(params_.cache_budget_mib * 1024.0 * 1024.0);
-  // drops the least recently used until what is alive fits the budget, the newest staying (those
-  // still held elsewhere stay alive, and can be handed out again, until their holders let go)
-  const auto fit_budget = [&] {
-    while (cache.alive->bytes.load() > budget && cache.lru.size() > 1) cache.lru.pop_oldest();
-  };
-
-  // look the goal cell up: in the cache, else among those still held elsewhere
+  // the goal cell's, from the cache; else computed outside the cache's lock, so that other goals
+  // are served meanwhile
   const Cell goal_cell = snap_goal(*map_, goal);
   const std::size_t key = map_->padded(goal_cell);
-  {
-    std::lock_guard lock(cache.mutex);
-    if (auto* vf = cache.lru.get(key); vf != nullptr && covers(**vf)) {
-      ++cache.hits;
-      return *vf;
-    }
-    if (const auto it = cache.handed_out.find(key); it != cache.handed_out.end()) {
-      if (auto vf = it->second.lock(); vf != nullptr && covers(*vf)) {
-        ++cache.hits;
-        cache.lru.put(key, vf, vf->bytes());
-        fit_budget();
-        return vf;
-      }
-    }
-    ++cache.misses;
-  }
-
-  // compute outside the lock, so that other goals are served meanwhile; counted while alive
-  // (the deleter frees it when the last holder lets go: the weak pointers of handed_out keep
-  // the deleter itself, so it must not own the value function)
-  std::unique_ptr<ValueFunction> computed =
-      compute(goal_cell, from != nullptr ? map_->padded_start(*from) : std::nullopt);
-  const std::size_t bytes = computed->bytes();
-  std::shared_ptr<Cache::Alive> alive = cache.alive;
-  alive->count += 1;
-  alive->bytes += bytes;
-  std::shared_ptr<const ValueFunction> vf(computed.release(),
-                                          [alive, bytes](const ValueFunction* done) {
-                                            delete done;
-                                            alive->count -= 1;
-                                            alive->bytes -= bytes;
-                                          });
-
-  // insert (unless another thread was faster with one that covers as much), then keep to the
-  // budget
-  std::lock_guard lock(cache.mutex);
-  if (auto* old = cache.lru.get(key); old != nullptr) {
-    const ValueFunction& o = **old;
-    if ((o.complete() || (!vf->complete() && o.bound() >= vf->bound())) && covers(o)) return *old;
-  }
-  cache.lru.put(key, vf, bytes);
-  cache.handed_out[key] = vf;
-  // forget those nobody holds any more, now and then
-  if (cache.handed_out.size() > 2 * cache.lru.size() + 64) {
-    std::erase_if(cache.handed_out, [](const auto& entry) { return entry.second.expired(); });
-  }
-  fit_budget();
-  return vf;
+  if (auto vf = cache_->find(key, from)) return vf;
+  return cache_->insert(
+      key, from, compute(goal_cell, from != nullptr ? map_->padded_start(*from) : std::nullopt));
 }
 
 ValueIterationPlanner::CacheStats ValueIterationPlanner::cache_stats() const {
-  std::lock_guard lock(cache_->mutex);
-  return {cache_->lru.size(),          cache_->lru.cost(), cache_->alive->count.load(),
-          cache_->alive->bytes.load(), cache_->hits,       cache_->misses};
+  return cache_->stats();
 }
 
 std::vector<Cell> ValueIterationPlanner::descent(const ValueFunction& vf,

@@ -1,9 +1,12 @@
 // The planner's value-function cache: its budget counts every value function alive, cached or
 // only held by a caller, and one still held is handed out again instead of computed twice.
+#include "pss/predictor/planner_cache.hpp"
+
 #include <gtest/gtest.h>
 #include <malloc.h>
 
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "pss/predictor/lru_cache.hpp"
@@ -32,6 +35,73 @@ TEST(LruCacheTest, DropsTheLeastRecentlyUsedToFitTheBudget) {
   EXPECT_FALSE(cache.erase(1));
   EXPECT_TRUE(cache.empty());
   EXPECT_EQ(cache.cost(), 0u);
+}
+
+using Eigen::Vector2d;
+
+// The cache alone, fed copies of what a planner computes for the goal (5, 2) of a 40 m hall
+// (bounded margin 3 m).
+class ValueFunctionCacheTest : public ::testing::Test {
+ protected:
+  static constexpr std::size_t kBudget = std::size_t{1} << 30;
+  void SetUp() override {
+    world_ = test::box_room(40.0f, 4.0f);
+    PlannerParams params;
+    params.bounded_margin = 3.0;
+    planner_ = std::make_unique<ValueIterationPlanner>(*world_, params);
+  }
+  // complete, or bounded for a robot at `from`
+  std::unique_ptr<ValueFunction> computed(const Vector2d* from = nullptr) const {
+    const Vector2d goal(5.0, 2.0);
+    const auto vf = from != nullptr ? planner_->compute_value_function(goal, *from)
+                                    : planner_->compute_value_function(goal);
+    return std::make_unique<ValueFunction>(*vf);
+  }
+  std::unique_ptr<World> world_;
+  std::unique_ptr<ValueIterationPlanner> planner_;
+};
+
+TEST_F(ValueFunctionCacheTest, AMissIsComputedAndInsertedThenHits) {
+  ValueFunctionCache cache(kBudget, 3.0);
+  EXPECT_EQ(cache.find(7, nullptr), nullptr);
+  const auto vf = cache.insert(7, nullptr, computed());
+  EXPECT_EQ(cache.find(7, nullptr), vf);
+  EXPECT_EQ(cache.find(8, nullptr), nullptr);  // another goal cell
+  const auto stats = cache.stats();
+  EXPECT_EQ(stats.hits, 1u);
+  EXPECT_EQ(stats.misses, 2u);
+  EXPECT_EQ(stats.entries, 1u);
+  EXPECT_EQ(stats.bytes, vf->bytes());
+  EXPECT_EQ(stats.alive, 1u);
+  EXPECT_EQ(stats.alive_bytes, vf->bytes());
+}
+
+TEST_F(ValueFunctionCacheTest, ABoundedOneServesTheStartsItCoversWithRoomToSpare) {
+  ValueFunctionCache cache(kBudget, 3.0);
+  const Vector2d near(3.0, 2.0), nearer(3.5, 2.0), far(30.0, 2.0);
+  const auto bounded = cache.insert(1, &near, computed(&near));
+  ASSERT_FALSE(bounded->complete());
+  // its bound is V(near) + 3 m = 5 m: a start of value 1.5 m is covered with 1.5 m to spare
+  EXPECT_EQ(cache.find(1, &nearer), bounded);
+  EXPECT_EQ(cache.find(1, &far), nullptr);
+  EXPECT_EQ(cache.find(1, nullptr), nullptr);  // serving every start needs a complete one
+}
+
+TEST_F(ValueFunctionCacheTest, AnInsertKeepsTheOneAnotherThreadWasFasterWith) {
+  // two requests missed the same goal cell and both computed: the later insert hands out the
+  // one already cached when it covers as much
+  ValueFunctionCache cache(kBudget, 3.0);
+  const auto first = cache.insert(1, nullptr, computed());
+  EXPECT_EQ(cache.insert(1, nullptr, computed()), first);
+  // a larger bounded one replaces a smaller one, not the other way round
+  const Vector2d near(3.0, 2.0), far(30.0, 2.0);
+  const auto small = cache.insert(2, &near, computed(&near));
+  const auto large = cache.insert(2, &far, computed(&far));
+  EXPECT_NE(large, small);
+  EXPECT_EQ(cache.insert(2, &near, computed(&near)), large);
+  const auto stats = cache.stats();
+  EXPECT_EQ(stats.entries, 2u);
+  EXPECT_EQ(stats.alive, 3u);  // first, large and small (held here): the duplicates went at once
 }
 
 class PlannerCacheTest : public ::testing::Test {
@@ -89,6 +159,77 @@ TEST_F(PlannerCacheTest, AValueFunctionStillHeldIsHandedOutAgain) {
   const auto misses = p->cache_stats().misses;
   p->value_function({1.0, 1.0});
   EXPECT_EQ(p->cache_stats().misses, misses + 1);
+}
+
+TEST_F(PlannerCacheTest, EvictsTheLeastRecentlyUsed) {
+  const auto p = planner(2.5);
+  const OccupancyGrid& g = p->inflated_grid();
+  const Vector2d a_goal = g.center_of(g.cell_of({1.0, 1.0}));
+  const auto a = p->value_function(a_goal);
+  EXPECT_EQ(p->value_function(a_goal + Vector2d(0.01, 0.01)), a);  // same cell: the cached one
+  p->value_function({2.0, 1.0});                                   // b
+  p->value_function(a_goal);                                       // a is the most recent now
+  p->value_function({3.0, 1.0});                                   // c evicts b
+  auto stats = p->cache_stats();
+  EXPECT_EQ(stats.entries, 2u);
+  EXPECT_EQ(stats.bytes, 2 * one_);
+  EXPECT_EQ(stats.hits, 2u);
+  EXPECT_EQ(stats.misses, 3u);
+  EXPECT_EQ(p->value_function(a_goal), a);  // still there
+  p->value_function({2.0, 1.0});            // b was evicted: computed again
+  stats = p->cache_stats();
+  EXPECT_EQ(stats.hits, 3u);
+  EXPECT_EQ(stats.misses, 4u);
+  // a zero budget still keeps the newest
+  const auto tiny = planner(0.0);
+  tiny->value_function({1.0, 1.0});
+  tiny->value_function({2.0, 1.0});
+  EXPECT_EQ(tiny->cache_stats().entries, 1u);
+}
+
+TEST(PlannerCache, BoundedValueFunctionsGrowWhenAStartNeedsMore) {
+  const auto world = test::box_room(40.0f, 4.0f);
+  PlannerParams params;
+  params.bounded_margin = 3.0;
+  const ValueIterationPlanner planner(*world, params);
+  const Vector2d goal(5.0, 2.0);
+  const auto near = planner.value_function(goal, {3.0, 2.0});
+  EXPECT_EQ(planner.value_function(goal, {3.5, 2.0}), near);   // covered: the cached one
+  const auto far = planner.value_function(goal, {30.0, 2.0});  // not covered: a larger one
+  EXPECT_NE(far, near);
+  EXPECT_GT(far->bound(), near->bound());
+  EXPECT_EQ(planner.value_function(goal, {3.0, 2.0}), far);  // the larger one serves both
+  EXPECT_EQ(planner.cache_stats().entries, 1u);
+  // a request without a start needs the complete one
+  EXPECT_TRUE(planner.value_function(goal)->complete());
+  // an unreachable start makes the computation run to completion
+  EXPECT_TRUE(planner.compute_value_function(goal, {-5.0, 2.0})->complete());
+}
+
+TEST(PlannerCache, ConcurrentRequestsShareValueFunctions) {
+  const auto world = test::box_room(8.0f, 4.0f);
+  const ValueIterationPlanner planner(*world);
+  const std::vector<Vector2d> goals = {{1.0, 1.0}, {7.0, 3.0}, {2.0, 3.0}, {6.0, 1.0}, {5.0, 2.0}};
+  constexpr int kThreads = 4, kRequests = 20;
+  std::vector<std::vector<double>> seen(kThreads);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < kRequests; ++i) {
+        const auto vf = planner.value_function(goals[(i * (t + 1)) % goals.size()]);
+        seen[t].push_back(vf->value_at({1.5, 2.0}));
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  const auto stats = planner.cache_stats();
+  EXPECT_EQ(stats.hits + stats.misses, std::size_t{kThreads * kRequests});
+  EXPECT_EQ(stats.entries, goals.size());
+  // every thread saw the values a single thread computes
+  for (int t = 0; t < kThreads; ++t)
+    for (int i = 0; i < kRequests; ++i)
+      EXPECT_EQ(seen[t][i], planner.compute_value_function(goals[(i * (t + 1)) % goals.size()])
+                                ->value_at({1.5, 2.0}));
 }
 
 // the bytes the process's heap holds for its callers (glibc: allocated chunks and mappings)

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <limits>
-#include <thread>
 #include <vector>
 
 #include "test_util.hpp"
@@ -262,36 +261,6 @@ TEST(PlannerTest, TargetIsTheFarthestVisiblePathPointWithinTheLookahead) {
   EXPECT_GT((*t - Vector2d(2.0, 3.5)).norm(), 1.5);  // well ahead, not the robot's own cell
 }
 
-TEST(PlannerTest, CacheEvictsTheLeastRecentlyUsed) {
-  const auto world = wall_with_gap();
-  // a budget that holds two value functions of this map
-  const std::size_t one = ValueIterationPlanner(*world).compute_value_function({1.0, 1.0})->bytes();
-  PlannerParams params;
-  params.cache_budget_mib = 2.5 * one / (1024.0 * 1024.0);
-  const ValueIterationPlanner planner(*world, params);
-  const auto a = planner.value_function({1.0, 1.0});
-  EXPECT_EQ(planner.value_function({1.01, 1.01}), a);  // same cell: the cached one
-  planner.value_function({2.0, 1.0});                  // b
-  planner.value_function({1.0, 1.0});                  // a is the most recent now
-  planner.value_function({3.0, 1.0});                  // c evicts b
-  auto stats = planner.cache_stats();
-  EXPECT_EQ(stats.entries, 2u);
-  EXPECT_EQ(stats.bytes, 2 * one);
-  EXPECT_EQ(stats.hits, 2u);
-  EXPECT_EQ(stats.misses, 3u);
-  EXPECT_EQ(planner.value_function({1.0, 1.0}), a);  // still there
-  planner.value_function({2.0, 1.0});                // b was evicted: computed again
-  stats = planner.cache_stats();
-  EXPECT_EQ(stats.hits, 3u);
-  EXPECT_EQ(stats.misses, 4u);
-  // a zero budget still keeps the newest
-  params.cache_budget_mib = 0.0;
-  const ValueIterationPlanner tiny(*world, params);
-  tiny.value_function({1.0, 1.0});
-  tiny.value_function({2.0, 1.0});
-  EXPECT_EQ(tiny.cache_stats().entries, 1u);
-}
-
 TEST(PlannerTest, BoundedValueFunctionsAgreeWithTheFullOneWhereTheyReach) {
   // a long hall: a goal near the start settles a small part of it
   const auto world = room(40.0f, 4.0f, {});
@@ -349,51 +318,6 @@ TEST(PlannerTest, EachComputationGivesWhatAFreshPlannerGives) {
           ASSERT_EQ(a->value({x, y}), b->value({x, y})) << k << " " << x << "," << y;
     }
   }
-}
-
-TEST(PlannerTest, CachedBoundedValueFunctionsGrowWhenAStartNeedsMore) {
-  const auto world = room(40.0f, 4.0f, {});
-  PlannerParams params;
-  params.bounded_margin = 3.0;
-  const ValueIterationPlanner planner(*world, params);
-  const Vector2d goal(5.0, 2.0);
-  const auto near = planner.value_function(goal, {3.0, 2.0});
-  EXPECT_EQ(planner.value_function(goal, {3.5, 2.0}), near);   // covered: the cached one
-  const auto far = planner.value_function(goal, {30.0, 2.0});  // not covered: a larger one
-  EXPECT_NE(far, near);
-  EXPECT_GT(far->bound(), near->bound());
-  EXPECT_EQ(planner.value_function(goal, {3.0, 2.0}), far);  // the larger one serves both
-  EXPECT_EQ(planner.cache_stats().entries, 1u);
-  // a request without a start needs the complete one
-  EXPECT_TRUE(planner.value_function(goal)->complete());
-  // an unreachable start makes the computation run to completion
-  EXPECT_TRUE(planner.compute_value_function(goal, {-5.0, 2.0})->complete());
-}
-
-TEST(PlannerTest, ConcurrentRequestsShareValueFunctions) {
-  const auto world = wall_with_gap();
-  const ValueIterationPlanner planner(*world);
-  const std::vector<Vector2d> goals = {{1.0, 1.0}, {7.0, 3.0}, {2.0, 3.0}, {6.0, 1.0}, {5.0, 2.0}};
-  constexpr int kThreads = 4, kRequests = 20;
-  std::vector<std::vector<double>> seen(kThreads);
-  std::vector<std::thread> threads;
-  for (int t = 0; t < kThreads; ++t) {
-    threads.emplace_back([&, t] {
-      for (int i = 0; i < kRequests; ++i) {
-        const auto vf = planner.value_function(goals[(i * (t + 1)) % goals.size()]);
-        seen[t].push_back(vf->value_at({1.5, 2.0}));
-      }
-    });
-  }
-  for (auto& th : threads) th.join();
-  const auto stats = planner.cache_stats();
-  EXPECT_EQ(stats.hits + stats.misses, std::size_t{kThreads * kRequests});
-  EXPECT_EQ(stats.entries, goals.size());
-  // every thread saw the values a single thread computes
-  for (int t = 0; t < kThreads; ++t)
-    for (int i = 0; i < kRequests; ++i)
-      EXPECT_EQ(seen[t][i], planner.compute_value_function(goals[(i * (t + 1)) % goals.size()])
-                                ->value_at({1.5, 2.0}));
 }
 
 TEST(PlannerTest, BadInputIsAnError) {

@@ -59,6 +59,8 @@ struct PlannerParams {
   double bounded_margin = 12.0;    // metres beyond a start's value a bounded value function covers
 };
 
+class ValueFunctionCache;
+
 namespace detail {
 struct PlannerMap;  // the inflated grid and move costs, shared by the planner and its value
                     // functions
@@ -192,7 +194,6 @@ class ValueIterationPlanner {
   CacheStats cache_stats() const;
 
  private:
-  struct Cache;
   std::shared_ptr<const ValueFunction> cached(const Eigen::Vector2d& goal,
                                               const Eigen::Vector2d* from) const;
   // a value function computed from the goal cell, stopping once `start` (a padded index) is
@@ -200,7 +201,7 @@ class ValueIterationPlanner {
   std::unique_ptr<ValueFunction> compute(Cell goal_cell, std::optional<std::size_t> start) const;
   PlannerParams params_;
   std::shared_ptr<const detail::PlannerMap> map_;
-  std::unique_ptr<Cache> cache_;
+  std::unique_ptr<ValueFunctionCache> cache_;
   struct Scratch;
   std::unique_ptr<Scratch> scratch_;
 };
