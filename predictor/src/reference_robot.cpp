@@ -147,17 +147,17 @@ class People {
 
 }  // namespace
 
-std::unique_ptr<World> make_truer_world(const World& model, const Mission& mission,
-                                        const ReferenceParams& params, Rng& rng,
-                                        WorldDepartures& departures) {
-  TriangleMesh mesh = model.mesh();
-  std::vector<Material> materials = model.materials();
-  const float top = model.bounds().max().z();
+namespace {
 
-  // furniture: free-standing solids lower than the walls (and than door frames) with a small
-  // footprint; solids that touch (a desk's top and legs, a chair) move as one piece
-  std::vector<std::vector<std::uint32_t>> pieces;
+// Free-standing solids lower than the walls (and than door frames) with a small footprint, the
+// model's furniture, with their boxes.
+struct Furniture {
+  std::vector<std::vector<std::uint32_t>> pieces;  // triangles of each solid
   std::vector<Eigen::AlignedBox3f> boxes;
+};
+
+Furniture find_furniture(const TriangleMesh& mesh, float top) {
+  Furniture found;
   for (auto& solid : solids(mesh)) {
     Eigen::AlignedBox3f box;
     for (auto t : solid)
@@ -167,106 +167,128 @@ std::unique_ptr<World> make_truer_world(const World& model, const Mission& missi
                            box.max().z() < std::min(2.0f, 0.95f * top) &&
                            size.x() * size.y() <= 3.0f;
     if (!furniture) continue;
-    pieces.push_back(std::move(solid));
-    boxes.push_back(box);
+    found.pieces.push_back(std::move(solid));
+    found.boxes.push_back(box);
   }
-  std::vector<std::size_t> piece_of(pieces.size());
+  return found;
+}
+
+// groups of boxes that touch (a desk's top and legs, a chair): each moves as one piece; groups
+// are indexed by their root, so some are empty
+std::vector<std::vector<std::size_t>> touching_groups(
+    const std::vector<Eigen::AlignedBox3f>& boxes) {
+  std::vector<std::size_t> piece_of(boxes.size());
   std::iota(piece_of.begin(), piece_of.end(), std::size_t{0});
   auto root = [&](std::size_t a) {
     while (piece_of[a] != a) a = piece_of[a] = piece_of[piece_of[a]];
     return a;
   };
-  for (std::size_t i = 0; i < pieces.size(); ++i) {
-    for (std::size_t j = i + 1; j < pieces.size(); ++j) {
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    for (std::size_t j = i + 1; j < boxes.size(); ++j) {
       Eigen::AlignedBox3f grown = boxes[i];
       grown.extend(boxes[i].min() - Eigen::Vector3f::Constant(0.01f))
           .extend(boxes[i].max() + Eigen::Vector3f::Constant(0.01f));
       if (grown.intersects(boxes[j])) piece_of[root(j)] = root(i);
     }
   }
-  std::vector<std::vector<std::size_t>> groups(pieces.size());
-  for (std::size_t i = 0; i < pieces.size(); ++i) groups[root(i)].push_back(i);
-  for (const auto& group : groups) {
-    if (group.empty()) continue;
-    Eigen::AlignedBox3f box;
-    for (auto i : group) box.extend(boxes[i]);
-    const double r = params.furniture_shift * std::sqrt(rng.uniform()),
-                 a = rng.uniform(0.0, 2.0 * std::numbers::pi);
-    const double turn = rng.uniform(-params.furniture_turn, params.furniture_turn);
-    const Eigen::Vector2f centre = box.center().head<2>();
-    const Eigen::Vector2f shift(static_cast<float>(r * std::cos(a)),
-                                static_cast<float>(r * std::sin(a)));
-    const float c = static_cast<float>(std::cos(turn)), s = static_cast<float>(std::sin(turn));
-    std::vector<char> moved(mesh.vertices.size(), 0);
-    for (auto i : group) {
-      for (auto t : pieces[i]) {
-        for (auto v : mesh.triangles[t]) {
-          if (moved[v]) continue;
-          moved[v] = 1;
-          const Eigen::Vector2f d = mesh.vertices[v].head<2>() - centre;
-          mesh.vertices[v].head<2>() =
-              centre + shift + Eigen::Vector2f(c * d.x() - s * d.y(), s * d.x() + c * d.y());
-        }
+  std::vector<std::vector<std::size_t>> groups(boxes.size());
+  for (std::size_t i = 0; i < boxes.size(); ++i) groups[root(i)].push_back(i);
+  return groups;
+}
+
+// moves and turns one group of furniture about its centre by a random amount
+void move_group(TriangleMesh& mesh, const Furniture& furniture,
+                const std::vector<std::size_t>& group, const ReferenceParams& params, Rng& rng) {
+  Eigen::AlignedBox3f box;
+  for (auto i : group) box.extend(furniture.boxes[i]);
+  const double r = params.furniture_shift * std::sqrt(rng.uniform()),
+               a = rng.uniform(0.0, 2.0 * std::numbers::pi);
+  const double turn = rng.uniform(-params.furniture_turn, params.furniture_turn);
+  const Eigen::Vector2f centre = box.center().head<2>();
+  const Eigen::Vector2f shift(static_cast<float>(r * std::cos(a)),
+                              static_cast<float>(r * std::sin(a)));
+  const float c = static_cast<float>(std::cos(turn)), s = static_cast<float>(std::sin(turn));
+  std::vector<char> moved(mesh.vertices.size(), 0);
+  for (auto i : group) {
+    for (auto t : furniture.pieces[i]) {
+      for (auto v : mesh.triangles[t]) {
+        if (moved[v]) continue;
+        moved[v] = 1;
+        const Eigen::Vector2f d = mesh.vertices[v].head<2>() - centre;
+        mesh.vertices[v].head<2>() =
+            centre + shift + Eigen::Vector2f(c * d.x() - s * d.y(), s * d.x() + c * d.y());
       }
     }
+  }
+}
+
+// how many unmodelled boxes: as asked, else one per 150 m^2 of free floor (at most 12) where
+// the model has no furniture to move
+int clutter_count(const World& model, const ReferenceParams& params, int furniture_moved) {
+  if (params.clutter >= 0) return params.clutter;
+  const double free_area =
+      static_cast<double>(model.grid().size() - model.grid().occupied_count()) *
+      model.grid().cell_size() * model.grid().cell_size();
+  return furniture_moved > 0 ? 0 : std::min(12, static_cast<int>(free_area / 150.0));
+}
+
+// up to `count` unmodelled boxes in open floor, away from the start and the goals
+void add_clutter(TriangleMesh& mesh, std::vector<Material>& materials, const World& model,
+                 const Mission& mission, int count, Rng& rng, WorldDepartures& departures) {
+  Material box_material = materials.front();
+  box_material.name = "clutter";
+  box_material.color = {0.62f, 0.48f, 0.32f};
+  materials.push_back(box_material);
+  const auto material = static_cast<std::uint32_t>(materials.size() - 1);
+  const OccupancyGrid& g = model.grid();
+  for (int tries = 0; tries < 2000 && departures.clutter_added < count; ++tries) {
+    const Cell cell{static_cast<int>(rng.uniform() * g.width()),
+                    static_cast<int>(rng.uniform() * g.height())};
+    if (!g.in_bounds(cell) || g.occupied(cell) || model.distance_map().distance(cell) < 1.2f)
+      continue;
+    const Eigen::Vector2d p = g.center_of(cell);
+    bool near_goal = (p - Eigen::Vector2d(mission.start.x, mission.start.y)).norm() < 1.5;
+    for (const auto& goal : mission.goals)
+      near_goal |= (p - Eigen::Vector2d(goal.x, goal.y)).norm() < 1.5;
+    if (near_goal) continue;
+    const float half = static_cast<float>(rng.uniform(0.15, 0.3)),
+                height = static_cast<float>(rng.uniform(0.5, 1.0));
+    const Eigen::Vector3f centre(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f);
+    mesh.add_box(centre - Eigen::Vector3f(half, half, 0.0f),
+                 centre + Eigen::Vector3f(half, half, height), material);
+    ++departures.clutter_added;
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<World> make_truer_world(const World& model, const Mission& mission,
+                                        const ReferenceParams& params, Rng& rng,
+                                        WorldDepartures& departures) {
+  TriangleMesh mesh = model.mesh();
+  std::vector<Material> materials = model.materials();
+
+  // furniture: each group of touching pieces moved and turned a little
+  const Furniture furniture = find_furniture(mesh, model.bounds().max().z());
+  for (const auto& group : touching_groups(furniture.boxes)) {
+    if (group.empty()) continue;
+    move_group(mesh, furniture, group, params, rng);
     ++departures.furniture_moved;
   }
 
-  // clutter: unmodelled boxes in open floor, away from the start and the goals
-  int clutter = params.clutter;
-  if (clutter < 0) {
-    const double free_area =
-        static_cast<double>(model.grid().size() - model.grid().occupied_count()) *
-        model.grid().cell_size() * model.grid().cell_size();
-    clutter =
-        departures.furniture_moved > 0 ? 0 : std::min(12, static_cast<int>(free_area / 150.0));
-  }
-  if (clutter > 0) {
-    Material box_material = materials.front();
-    box_material.name = "clutter";
-    box_material.color = {0.62f, 0.48f, 0.32f};
-    materials.push_back(box_material);
-    const auto material = static_cast<std::uint32_t>(materials.size() - 1);
-    const OccupancyGrid& g = model.grid();
-    for (int tries = 0; tries < 2000 && departures.clutter_added < clutter; ++tries) {
-      const Cell cell{static_cast<int>(rng.uniform() * g.width()),
-                      static_cast<int>(rng.uniform() * g.height())};
-      if (!g.in_bounds(cell) || g.occupied(cell) || model.distance_map().distance(cell) < 1.2f)
-        continue;
-      const Eigen::Vector2d p = g.center_of(cell);
-      bool near_goal = (p - Eigen::Vector2d(mission.start.x, mission.start.y)).norm() < 1.5;
-      for (const auto& goal : mission.goals)
-        near_goal |= (p - Eigen::Vector2d(goal.x, goal.y)).norm() < 1.5;
-      if (near_goal) continue;
-      const float half = static_cast<float>(rng.uniform(0.15, 0.3)),
-                  height = static_cast<float>(rng.uniform(0.5, 1.0));
-      const Eigen::Vector3f centre(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f);
-      mesh.add_box(centre - Eigen::Vector3f(half, half, 0.0f),
-                   centre + Eigen::Vector3f(half, half, height), material);
-      ++departures.clutter_added;
-    }
-  }
+  // clutter: unmodelled boxes in open floor
+  const int clutter = clutter_count(model, params, departures.furniture_moved);
+  if (clutter > 0) add_clutter(mesh, materials, model, mission, clutter, rng, departures);
   return std::make_unique<World>(model.name() + "-truer", std::move(mesh), std::move(materials),
                                  model.robot(), model.grid_spec());
 }
 
-ReferenceRun simulate_reference_robot(const World& model, const ValueIterationPlanner& planner,
-                                      const Mission& mission, const ReferenceParams& params,
-                                      std::uint64_t seed) {
-  Rng rng(seed);
-  Rng world_rng = rng.split(), people_rng = rng.split(), sensor_rng = rng.split(),
-      noise_rng = rng.split();
+namespace {
 
-  ReferenceRun run;
-  const auto truer = make_truer_world(model, mission, params, world_rng, run.departures);
-  People people(planner, params, mission.start, people_rng);
-  run.departures.people = people.count();
-  run.departures.slip_v = noise_rng.normal(0.0, params.slip_sigma);
-  run.departures.slip_omega = noise_rng.normal(0.0, params.slip_sigma);
-
-  // its own navigation: PSS's, or drawn up to +-mismatch from it (a generator of its own, so
-  // a run without mismatch is the same as ever)
-  WorldDepartures::Navigation& nav = run.departures.navigation;
+// The robot's own navigation: PSS's, or drawn up to +-mismatch from it (a generator of its own,
+// so a run without mismatch is the same as ever).
+WorldDepartures::Navigation draw_navigation(const ReferenceParams& params, std::uint64_t seed) {
+  WorldDepartures::Navigation nav;
   if (params.mismatch > 0.0) {
     Rng mismatch_rng(seed ^ 0x6d69736d61746368ULL);
     for (double* f : {&nav.heading_weight, &nav.clearance_weight, &nav.velocity_weight,
@@ -274,182 +296,308 @@ ReferenceRun simulate_reference_robot(const World& model, const ValueIterationPl
                       &nav.acc_v, &nav.acc_omega, &nav.lookahead})
       *f = 1.0 + mismatch_rng.uniform(-params.mismatch, params.mismatch);
   }
-  RobotDescription robot = model.robot();
-  robot.limits.acc_v *= nav.acc_v;
-  robot.limits.acc_omega *= nav.acc_omega;
-  DwaParams window;
-  window.heading_weight *= nav.heading_weight;
-  window.clearance_weight *= nav.clearance_weight;
-  window.velocity_weight *= nav.velocity_weight;
-  window.safety_margin *= nav.safety_margin;
-  window.clearance_horizon *= nav.clearance_horizon;
-  const double lookahead = planner.params().lookahead * nav.lookahead;
+  return nav;
+}
 
-  SensorSimulator sensors(*truer);
-  DynamicWindow dwa(robot, window);
-  SensorReadings readings;
-  std::vector<DynamicObstacle> obstacles;
-  const DwaLimits limits{std::min(params.cruise_speed * nav.cruise_speed, robot.limits.v_max),
-                         std::min(params.turn_rate * nav.turn_rate, robot.limits.omega_max),
-                         robot.limits.acc_v, robot.limits.acc_omega};
-
-  // which goals the model's planner can reach at all, from the start or the goal before
-  std::vector<int> order;
-  {
-    Eigen::Vector2d from(mission.start.x, mission.start.y);
-    for (int i = 0; i < static_cast<int>(mission.goals.size()); ++i) {
-      const Eigen::Vector2d goal(mission.goals[i].x, mission.goals[i].y);
-      if (planner.value_function(goal)->reachable(from)) {
-        order.push_back(i);
-        from = goal;
-      } else {
-        run.unreachable_goals.push_back(i);
-      }
-    }
-  }
-
-  constexpr double dt = 0.02;  // physics step
-  RobotState truth{mission.start, 0.0, 0.0};
-  double t = 0.0;
-  double v_cmd = 0.0, omega_cmd = 0.0;
-  double next_decision = 0.0, next_truth = 0.0, next_sync = 0.0;
-  Eigen::Vector3d loc_error = Eigen::Vector3d::Zero();  // x, y, theta of the localisation
-  std::size_t goal_slot = 0;
-  double dwell_until = -1.0;
-  double best_value = std::numeric_limits<double>::infinity(), last_progress = 0.0;
-  std::uint64_t seq = 0;
-  std::shared_ptr<const ValueFunction> vf;
-  auto current_goal = [&]() -> std::optional<Eigen::Vector2d> {
-    if (goal_slot >= order.size()) return std::nullopt;
-    return Eigen::Vector2d(mission.goals[order[goal_slot]].x, mission.goals[order[goal_slot]].y);
-  };
-  auto estimate = [&]() {
-    return Pose2{truth.pose.x + loc_error.x(), truth.pose.y + loc_error.y(),
-                 wrap_angle(truth.pose.theta + loc_error.z())};
-  };
-  auto next_goal = [&](bool reached) {
-    if (reached) ++run.goals_reached;
-    ++goal_slot;
-    vf.reset();
-    best_value = std::numeric_limits<double>::infinity();
-    last_progress = t;
-  };
-
-  while (t < params.max_duration) {
-    const auto goal = current_goal();
-    if (!goal && dwell_until < t) break;
-
-    // a decision of the robot's navigation, at jittered times
-    if (t >= next_decision) {
-      // localisation error: a slow random walk around zero
-      constexpr double keep = 0.95;
-      const double fresh = std::sqrt(1.0 - keep * keep);
-      loc_error.x() =
-          keep * loc_error.x() + fresh * noise_rng.normal(0.0, params.localisation_sigma);
-      loc_error.y() =
-          keep * loc_error.y() + fresh * noise_rng.normal(0.0, params.localisation_sigma);
-      loc_error.z() =
-          keep * loc_error.z() + fresh * noise_rng.normal(0.0, params.localisation_theta_sigma);
-
-      const Pose2 belief = estimate();
-      if (t < dwell_until || !goal) {
-        v_cmd = omega_cmd = 0.0;
-      } else if ((Eigen::Vector2d(belief.x, belief.y) - *goal).norm() < params.goal_tolerance) {
-        // arrived: stay for the dwell, then the next goal
-        dwell_until = t + mission.goals[order[goal_slot]].dwell;
-        v_cmd = omega_cmd = 0.0;
-        next_goal(true);
-      } else {
-        if (!vf) vf = planner.value_function(*goal);
-        const double value = vf->value_at({belief.x, belief.y});
-        if (value < best_value - 0.05) {
-          best_value = value;
-          last_progress = t;
-        }
-        if (t - last_progress > params.stuck_timeout) {
-          run.abandoned_goals.push_back(order[goal_slot]);
-          next_goal(false);
-        } else {
-          people.obstacles(obstacles);
-          sensors.scan(truth.pose, &sensor_rng, readings, obstacles);
-          dwa.set_obstacles(readings);
-          const auto target = planner.target(*vf, {belief.x, belief.y}, lookahead);
-          std::optional<Eigen::Vector2d> target_rf;
-          if (target) target_rf = to_robot_frame(belief, *target);
-          // approach the goal slowly enough to stop on it
-          DwaLimits approach = limits;
-          const double to_goal = (Eigen::Vector2d(belief.x, belief.y) - *goal).norm();
-          approach.v_max =
-              std::min(limits.v_max, std::sqrt(2.0 * 0.5 * limits.acc_v * to_goal) + 0.05);
-          const DwaDecision d = dwa.decide(truth.v, truth.omega, target_rf, approach);
-          v_cmd = d.v;
-          omega_cmd = d.omega;
-        }
-      }
-      next_decision += params.decision_period +
-                       noise_rng.uniform(-params.decision_jitter, params.decision_jitter);
-    }
-
-    // the truth and the messages it would send, before this step moves it
-    if (t >= next_truth - 1e-9) {
-      run.truth.push_back({params.stamp_offset + t, truth.pose, truth.v, truth.omega});
-      next_truth += 1.0 / params.truth_rate;
-    }
-    if (t >= next_sync - 1e-9) {
-      SyncMessage m;
-      m.robot = params.robot_id;
-      m.stamp = params.stamp_offset + t;
-      m.seq = seq++;
-      m.pose = estimate();
-      m.v = truth.v + noise_rng.normal(0.0, params.odometry_sigma);
-      m.omega = truth.omega + noise_rng.normal(0.0, params.odometry_sigma);
-      m.acceleration = {
-          std::clamp((v_cmd - truth.v) / params.lag_v, -robot.limits.acc_v, robot.limits.acc_v),
-          std::clamp((omega_cmd - truth.omega) / params.lag_omega, -robot.limits.acc_omega,
-                     robot.limits.acc_omega)};
-      if (const auto g = current_goal(); g && !(t < dwell_until)) {
-        m.goal = *g;
-      } else if (goal_slot > 0 && goal_slot <= order.size()) {
-        // dwelling: the goal just reached is still the planner's goal
-        m.goal = Eigen::Vector2d(mission.goals[order[goal_slot - 1]].x,
-                                 mission.goals[order[goal_slot - 1]].y);
-      }
-      run.syncs.push_back(std::move(m));
-      next_sync += params.sync_period;
-    }
-
-    // actuation: the drive follows the commands with a lag, within its acceleration limits;
-    // the ground moves the robot by its wheel speeds times (1 + slip)
-    const Acceleration a{
-        std::clamp((v_cmd - truth.v) / params.lag_v, -robot.limits.acc_v, robot.limits.acc_v),
-        std::clamp((omega_cmd - truth.omega) / params.lag_omega, -robot.limits.acc_omega,
-                   robot.limits.acc_omega)};
-    const Pose2 moved = arc_step(truth.pose, truth.v * (1.0 + run.departures.slip_v),
-                                 truth.omega * (1.0 + run.departures.slip_omega), dt);
-    // a bump stops it: the true robot never passes through the true world
-    const Cell c = truer->grid().cell_of({moved.x, moved.y});
-    const bool collides =
-        truer->grid().blocked(c) || truer->distance_map().distance(c) < robot.radius - 0.05;
-    bool hits_person = false;
-    for (const auto& o : obstacles)
-      hits_person |=
-          (o.center - Eigen::Vector2d(moved.x, moved.y)).norm() < o.radius + robot.radius;
-    if ((collides || hits_person) && truth.v > 0.0) {
-      truth.v = 0.0;
-    } else {
-      run.length += std::hypot(moved.x - truth.pose.x, moved.y - truth.pose.y);
-      truth.pose = {moved.x, moved.y, wrap_angle(moved.theta)};
-    }
-    const RobotState next = step_motion({truth.pose, truth.v, truth.omega}, a, dt, robot.limits);
-    truth.v = next.v;
-    truth.omega = next.omega;
-
-    people.step(dt, {truth.pose.x, truth.pose.y});
-    people.obstacles(obstacles);
-    t += dt;
-  }
-  run.duration = t;
+// a run about to start, with its navigation drawn
+ReferenceRun starting_run(const ReferenceParams& params, std::uint64_t seed) {
+  ReferenceRun run;
+  run.departures.navigation = draw_navigation(params, seed);
   return run;
+}
+
+// What the robot navigates with: the model's robot and PSS's tuning, times the run's navigation
+// factors.
+struct OwnNavigation {
+  RobotDescription robot;
+  DwaParams window;
+  DwaLimits limits;  // its own cruise speed and turn rate
+  double lookahead = 0.0;
+};
+
+OwnNavigation own_navigation(const World& model, const ValueIterationPlanner& planner,
+                             const ReferenceParams& params,
+                             const WorldDepartures::Navigation& nav) {
+  OwnNavigation own;
+  own.robot = model.robot();
+  own.robot.limits.acc_v *= nav.acc_v;
+  own.robot.limits.acc_omega *= nav.acc_omega;
+  own.window.heading_weight *= nav.heading_weight;
+  own.window.clearance_weight *= nav.clearance_weight;
+  own.window.velocity_weight *= nav.velocity_weight;
+  own.window.safety_margin *= nav.safety_margin;
+  own.window.clearance_horizon *= nav.clearance_horizon;
+  own.lookahead = planner.params().lookahead * nav.lookahead;
+  const DriveLimits& drive = own.robot.limits;
+  own.limits = {std::min(params.cruise_speed * nav.cruise_speed, drive.v_max),
+                std::min(params.turn_rate * nav.turn_rate, drive.omega_max), drive.acc_v,
+                drive.acc_omega};
+  return own;
+}
+
+// the goals the model's planner can reach at all, from the start or the goal before, in order;
+// the others into `unreachable`
+std::vector<int> reachable_goals(const ValueIterationPlanner& planner, const Mission& mission,
+                                 std::vector<int>& unreachable) {
+  std::vector<int> order;
+  Eigen::Vector2d from(mission.start.x, mission.start.y);
+  for (int i = 0; i < static_cast<int>(mission.goals.size()); ++i) {
+    const Eigen::Vector2d goal(mission.goals[i].x, mission.goals[i].y);
+    if (planner.value_function(goal)->reachable(from)) {
+      order.push_back(i);
+      from = goal;
+    } else {
+      unreachable.push_back(i);
+    }
+  }
+  return order;
+}
+
+// the run's independent random streams, split from its seed in this order
+struct Streams {
+  explicit Streams(std::uint64_t seed) : root(seed) {}
+  Rng root;
+  Rng world = root.split(), people = root.split(), sensor = root.split(), noise = root.split();
+};
+
+// The reference robot on one mission. Each physics step it
+//   1. decides (at its jittered decision times): where its localisation puts it, whether it
+//      has arrived or is stuck, and the dynamic window's command on its own sensor readings;
+//   2. emits what really happened (the truth, at truth_rate) and the sync message it would
+//      send (every sync_period), before the step moves it;
+//   3. actuates: the drive follows the commands with a lag, the ground slips, a bump stops it;
+// then the people walk on.
+class ReferenceRobot {
+ public:
+  ReferenceRobot(const World& model, const ValueIterationPlanner& planner, const Mission& mission,
+                 const ReferenceParams& params, std::uint64_t seed)
+      : planner_(planner),
+        mission_(mission),
+        params_(params),
+        rng_(seed),
+        run_(starting_run(params, seed)),
+        truer_(make_truer_world(model, mission, params, rng_.world, run_.departures)),
+        people_(planner, params, mission.start, rng_.people),
+        own_(own_navigation(model, planner, params, run_.departures.navigation)),
+        sensors_(*truer_),
+        dwa_(own_.robot, own_.window),
+        order_(reachable_goals(planner, mission, run_.unreachable_goals)),
+        truth_{mission.start, 0.0, 0.0} {
+    run_.departures.people = people_.count();
+    run_.departures.slip_v = rng_.noise.normal(0.0, params.slip_sigma);
+    run_.departures.slip_omega = rng_.noise.normal(0.0, params.slip_sigma);
+  }
+  ReferenceRobot(const ReferenceRobot&) = delete;
+  ReferenceRobot& operator=(const ReferenceRobot&) = delete;
+
+  // the whole mission, until its last dwell ends or max_duration
+  ReferenceRun run() {
+    while (t_ < params_.max_duration) {
+      if (!current_goal() && dwell_until_ < t_) break;
+      decide();
+      emit();
+      actuate();
+      people_.step(kDt, {truth_.pose.x, truth_.pose.y});
+      people_.obstacles(obstacles_);
+      t_ += kDt;
+    }
+    run_.duration = t_;
+    return std::move(run_);
+  }
+
+ private:
+  static constexpr double kDt = 0.02;  // physics step
+
+  // 1. a decision of the robot's navigation, at jittered times
+  void decide() {
+    if (t_ < next_decision_) return;
+    drift_localisation();
+    const auto goal = current_goal();
+    const Pose2 belief = estimate();
+    if (t_ < dwell_until_ || !goal) {
+      v_cmd_ = omega_cmd_ = 0.0;
+    } else if ((Eigen::Vector2d(belief.x, belief.y) - *goal).norm() < params_.goal_tolerance) {
+      // arrived: stay for the dwell, then the next goal
+      dwell_until_ = t_ + mission_.goals[order_[goal_slot_]].dwell;
+      v_cmd_ = omega_cmd_ = 0.0;
+      next_goal(true);
+    } else if (stuck(*goal, belief)) {
+      run_.abandoned_goals.push_back(order_[goal_slot_]);
+      next_goal(false);
+    } else {
+      steer(*goal, belief);
+    }
+    next_decision_ += params_.decision_period +
+                      rng_.noise.uniform(-params_.decision_jitter, params_.decision_jitter);
+  }
+
+  // 2. the truth and the messages it would send, before this step moves it
+  void emit() {
+    if (t_ >= next_truth_ - 1e-9) {
+      run_.truth.push_back({params_.stamp_offset + t_, truth_.pose, truth_.v, truth_.omega});
+      next_truth_ += 1.0 / params_.truth_rate;
+    }
+    if (t_ >= next_sync_ - 1e-9) {
+      run_.syncs.push_back(sync_message());
+      next_sync_ += params_.sync_period;
+    }
+  }
+
+  // 3. actuation: the drive follows the commands with a lag, within its acceleration limits;
+  // the ground moves the robot by its wheel speeds times (1 + slip)
+  void actuate() {
+    const Acceleration a = drive_acceleration();
+    const Pose2 moved = arc_step(truth_.pose, truth_.v * (1.0 + run_.departures.slip_v),
+                                 truth_.omega * (1.0 + run_.departures.slip_omega), kDt);
+    // a bump stops it: the true robot never passes through the true world
+    if (bumps(moved) && truth_.v > 0.0) {
+      truth_.v = 0.0;
+    } else {
+      run_.length += std::hypot(moved.x - truth_.pose.x, moved.y - truth_.pose.y);
+      truth_.pose = {moved.x, moved.y, wrap_angle(moved.theta)};
+    }
+    const RobotState next =
+        step_motion({truth_.pose, truth_.v, truth_.omega}, a, kDt, own_.robot.limits);
+    truth_.v = next.v;
+    truth_.omega = next.omega;
+  }
+
+  // localisation error: a slow random walk around zero
+  void drift_localisation() {
+    constexpr double keep = 0.95;
+    const double fresh = std::sqrt(1.0 - keep * keep);
+    loc_error_.x() =
+        keep * loc_error_.x() + fresh * rng_.noise.normal(0.0, params_.localisation_sigma);
+    loc_error_.y() =
+        keep * loc_error_.y() + fresh * rng_.noise.normal(0.0, params_.localisation_sigma);
+    loc_error_.z() =
+        keep * loc_error_.z() + fresh * rng_.noise.normal(0.0, params_.localisation_theta_sigma);
+  }
+
+  // whether the goal has seen no progress (its value falling) for stuck_timeout
+  bool stuck(const Eigen::Vector2d& goal, const Pose2& belief) {
+    if (!vf_) vf_ = planner_.value_function(goal);
+    const double value = vf_->value_at({belief.x, belief.y});
+    if (value < best_value_ - 0.05) {
+      best_value_ = value;
+      last_progress_ = t_;
+    }
+    return t_ - last_progress_ > params_.stuck_timeout;
+  }
+
+  // the dynamic window's command towards the planner's target, on the robot's own readings
+  void steer(const Eigen::Vector2d& goal, const Pose2& belief) {
+    people_.obstacles(obstacles_);
+    sensors_.scan(truth_.pose, &rng_.sensor, readings_, obstacles_);
+    dwa_.set_obstacles(readings_);
+    const auto target = planner_.target(*vf_, {belief.x, belief.y}, own_.lookahead);
+    std::optional<Eigen::Vector2d> target_rf;
+    if (target) target_rf = to_robot_frame(belief, *target);
+    // approach the goal slowly enough to stop on it
+    DwaLimits approach = own_.limits;
+    const double to_goal = (Eigen::Vector2d(belief.x, belief.y) - goal).norm();
+    approach.v_max =
+        std::min(own_.limits.v_max, std::sqrt(2.0 * 0.5 * own_.limits.acc_v * to_goal) + 0.05);
+    const DwaDecision d = dwa_.decide(truth_.v, truth_.omega, target_rf, approach);
+    v_cmd_ = d.v;
+    omega_cmd_ = d.omega;
+  }
+
+  void next_goal(bool reached) {
+    if (reached) ++run_.goals_reached;
+    ++goal_slot_;
+    vf_.reset();
+    best_value_ = std::numeric_limits<double>::infinity();
+    last_progress_ = t_;
+  }
+
+  std::optional<Eigen::Vector2d> current_goal() const {
+    if (goal_slot_ >= order_.size()) return std::nullopt;
+    return goal_position(goal_slot_);
+  }
+
+  Eigen::Vector2d goal_position(std::size_t slot) const {
+    return Eigen::Vector2d(mission_.goals[order_[slot]].x, mission_.goals[order_[slot]].y);
+  }
+
+  // where its localisation puts it
+  Pose2 estimate() const {
+    return Pose2{truth_.pose.x + loc_error_.x(), truth_.pose.y + loc_error_.y(),
+                 wrap_angle(truth_.pose.theta + loc_error_.z())};
+  }
+
+  // what the drive's lag makes of the commands, within its acceleration limits
+  Acceleration drive_acceleration() const {
+    const DriveLimits& limits = own_.robot.limits;
+    return {std::clamp((v_cmd_ - truth_.v) / params_.lag_v, -limits.acc_v, limits.acc_v),
+            std::clamp((omega_cmd_ - truth_.omega) / params_.lag_omega, -limits.acc_omega,
+                       limits.acc_omega)};
+  }
+
+  // the sync message it would send now: the localisation's pose, the odometry's velocities
+  SyncMessage sync_message() {
+    SyncMessage m;
+    m.robot = params_.robot_id;
+    m.stamp = params_.stamp_offset + t_;
+    m.seq = seq_++;
+    m.pose = estimate();
+    m.v = truth_.v + rng_.noise.normal(0.0, params_.odometry_sigma);
+    m.omega = truth_.omega + rng_.noise.normal(0.0, params_.odometry_sigma);
+    m.acceleration = drive_acceleration();
+    if (const auto g = current_goal(); g && !(t_ < dwell_until_)) {
+      m.goal = *g;
+    } else if (goal_slot_ > 0 && goal_slot_ <= order_.size()) {
+      // dwelling: the goal just reached is still the planner's goal
+      m.goal = goal_position(goal_slot_ - 1);
+    }
+    return m;
+  }
+
+  // whether the robot at `moved` touches the true world or a person
+  bool bumps(const Pose2& moved) const {
+    const Cell c = truer_->grid().cell_of({moved.x, moved.y});
+    const double radius = own_.robot.radius;
+    const bool collides =
+        truer_->grid().blocked(c) || truer_->distance_map().distance(c) < radius - 0.05;
+    bool hits_person = false;
+    for (const auto& o : obstacles_)
+      hits_person |= (o.center - Eigen::Vector2d(moved.x, moved.y)).norm() < o.radius + radius;
+    return collides || hits_person;
+  }
+
+  // the model, the truer world and the robot's own navigation
+  const ValueIterationPlanner& planner_;
+  const Mission& mission_;
+  const ReferenceParams& params_;
+  Streams rng_;
+  ReferenceRun run_;  // what it did so far; the members after it fill in its departures
+  std::unique_ptr<World> truer_;
+  People people_;
+  OwnNavigation own_;
+  SensorSimulator sensors_;
+  DynamicWindow dwa_;
+  SensorReadings readings_;
+  std::vector<DynamicObstacle> obstacles_;
+  std::vector<int> order_;  // the reachable goals, in order
+  // its state
+  RobotState truth_;
+  double t_ = 0.0;
+  double v_cmd_ = 0.0, omega_cmd_ = 0.0;
+  double next_decision_ = 0.0, next_truth_ = 0.0, next_sync_ = 0.0;
+  Eigen::Vector3d loc_error_ = Eigen::Vector3d::Zero();  // x, y, theta of the localisation
+  std::size_t goal_slot_ = 0;                            // into order_
+  double dwell_until_ = -1.0;
+  double best_value_ = std::numeric_limits<double>::infinity(), last_progress_ = 0.0;
+  std::uint64_t seq_ = 0;
+  std::shared_ptr<const ValueFunction> vf_;  // of the current goal
+};
+
+}  // namespace
+
+ReferenceRun simulate_reference_robot(const World& model, const ValueIterationPlanner& planner,
+                                      const Mission& mission, const ReferenceParams& params,
+                                      std::uint64_t seed) {
+  return ReferenceRobot(model, planner, mission, params, seed).run();
 }
 
 std::string truth_line(const TruthSample& s) {
