@@ -160,7 +160,8 @@ class Frustum {
 
 }  // namespace
 
-// Everything the renderer keeps on the GPU of its context.
+// Everything the renderer keeps on the GPU of its context, and the passes that draw a frame with
+// it (in the order draw() calls them).
 struct Renderer::Gpu {
   // one world's geometry: its triangles (opaque, then translucent), its robot and that robot's
   // contact shadow
@@ -285,6 +286,160 @@ struct Renderer::Gpu {
                   vertices.data(), GL_STREAM_DRAW);
     gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(vertices.size()));
   }
+
+  // What one frame draws, and from where.
+  struct Frame {
+    const WorldGpu& world;
+    const Scene& scene;
+    const Eigen::Vector3f& eye;
+    Eigen::Matrix4f view_proj;
+  };
+
+  void use_lit(const Frame& f, const Eigen::Matrix4f& model, const Eigen::Vector4f& tint,
+               float opacity) {
+    gl.UseProgram(lit.id);
+    gl.UniformMatrix4fv(lit.view_proj, 1, GL_FALSE, f.view_proj.data());
+    gl.UniformMatrix4fv(lit.model, 1, GL_FALSE, model.data());
+    gl.Uniform4fv(lit.tint, 1, tint.data());
+    gl.Uniform1f(lit.opacity, opacity);
+  }
+  void use_lit(const Frame& f) {
+    use_lit(f, Eigen::Matrix4f::Identity(), Eigen::Vector4f::Zero(), 1.0f);
+  }
+  void use_flat(const Frame& f, const Eigen::Matrix4f& model = Eigen::Matrix4f::Identity()) {
+    gl.UseProgram(flat.id);
+    gl.UniformMatrix4fv(flat.view_proj, 1, GL_FALSE, f.view_proj.data());
+    gl.UniformMatrix4fv(flat.model, 1, GL_FALSE, model.data());
+  }
+
+  // closed meshes show no back faces: cull them
+  void cull(bool closed) {
+    if (closed) {
+      gl.Enable(GL_CULL_FACE);
+    } else {
+      gl.Disable(GL_CULL_FACE);
+    }
+  }
+
+  // the multisampled target cleared to the background, the state every pass starts from
+  void clear(int w, int h) {
+    gl.BindFramebuffer(GL_FRAMEBUFFER, msaa_fbo);
+    gl.Viewport(0, 0, w, h);
+    gl.ClearColor(kBackground[0], kBackground[1], kBackground[2], 1.0f);
+    gl.Enable(GL_DEPTH_TEST);
+    gl.DepthFunc(GL_LESS);
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_BLEND);
+    gl.Disable(GL_CULL_FACE);
+    gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    gl.BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  }
+
+  // opaque world: the chunks in view, nearest first, the large triangles last (in their order)
+  void draw_opaque_world(const Frame& f) {
+    const WorldGpu& w = f.world;
+    use_lit(f);
+    cull(w.world_closed);
+    const Frustum view(f.view_proj);
+    chunk_order.clear();
+    for (std::size_t i = 0; i < w.large_first; ++i) {
+      if (!view.may_see(w.chunks[i])) continue;
+      const Eigen::Vector3f c(w.chunks[i].centre.data());
+      chunk_order.emplace_back((c - f.eye).squaredNorm(), i);
+    }
+    std::sort(chunk_order.begin(), chunk_order.end());
+    for (std::size_t i = w.large_first; i < w.chunks.size(); ++i)
+      if (view.may_see(w.chunks[i])) chunk_order.emplace_back(0.0f, i);
+    for (const auto& [d, i] : chunk_order) {
+      draw_mesh(w.world, static_cast<GLint>(w.chunks[i].first),
+                static_cast<GLsizei>(w.chunks[i].count));
+    }
+    gl.Disable(GL_CULL_FACE);
+  }
+
+  // contact shadows of every robot, blended onto the floor
+  void draw_shadows(const Frame& f) {
+    gl.Enable(GL_BLEND);
+    gl.DepthMask(GL_FALSE);
+    gl.Enable(GL_POLYGON_OFFSET_FILL);
+    gl.PolygonOffset(-1.0f, -2.0f);
+    for (const auto& r : f.scene.robots) {
+      use_flat(f, pose_matrix(r.pose));
+      draw_mesh(f.world.shadow, 0, f.world.shadow.count);
+    }
+    gl.Disable(GL_POLYGON_OFFSET_FILL);
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_BLEND);
+  }
+
+  void draw_opaque_robots(const Frame& f) {
+    cull(f.world.robot_closed);
+    for (const auto& r : f.scene.robots) {
+      if (r.ghost) continue;
+      use_lit(f, pose_matrix(r.pose), r.tint, 1.0f);
+      draw_mesh(f.world.robot, 0, f.world.robot.count);
+    }
+    gl.Disable(GL_CULL_FACE);
+  }
+
+  // the overlays' triangles, split into those that hide what is behind them and the translucent
+  // ones; the opaque ones drawn
+  void draw_opaque_overlays(const Frame& f) {
+    overlay_opaque.clear();
+    overlay_translucent.clear();
+    if (!f.scene.overlays.empty()) {
+      build_overlay_geometry(f.scene.overlays, overlay_opaque, overlay_translucent);
+    }
+    if (!overlay_opaque.empty()) {
+      use_flat(f);
+      stream(overlay_opaque);
+    }
+  }
+
+  // ghosts: depth first, so that only each ghost's nearest surface is blended in
+  void draw_ghosts(const Frame& f) {
+    const Mesh& robot = f.world.robot;
+    cull(f.world.robot_closed);
+    for (const auto& r : f.scene.robots) {
+      if (!r.ghost) continue;
+      use_lit(f, pose_matrix(r.pose), r.tint, kGhostOpacity);
+      gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+      draw_mesh(robot, 0, robot.count);
+      gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+      gl.Enable(GL_BLEND);
+      gl.DepthFunc(GL_LEQUAL);
+      gl.DepthMask(GL_FALSE);
+      draw_mesh(robot, 0, robot.count);
+      gl.DepthMask(GL_TRUE);
+      gl.DepthFunc(GL_LESS);
+      gl.Disable(GL_BLEND);
+    }
+  }
+
+  // translucent world (glass) and overlays, blended without writing depth
+  void draw_translucent(const Frame& f) {
+    const WorldGpu& w = f.world;
+    gl.Enable(GL_BLEND);
+    gl.DepthMask(GL_FALSE);
+    use_lit(f);
+    cull(w.world_closed);
+    draw_mesh(w.world, w.opaque_count, w.world.count - w.opaque_count);
+    gl.Disable(GL_CULL_FACE);
+    if (!overlay_translucent.empty()) {
+      use_flat(f);
+      stream(overlay_translucent);
+    }
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_BLEND);
+    gl.BindVertexArray(0);
+  }
+
+  // the samples resolved into the single-sample target
+  void resolve(int w, int h) {
+    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo);
+    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
+    gl.BlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  }
 };
 
 Renderer::Renderer(GlBackend backend, RendererOptions options)
@@ -319,137 +474,17 @@ void Renderer::draw(const World& world, const Scene& scene, const Camera& camera
                     int height) {
   check_image_size(width, height);
   context_->make_current();
-  const GlApi& gl = context_->gl();
   Gpu& g = *gpu_;
-  const Gpu::WorldGpu& w = g.world_gpu(world);
+  const Gpu::Frame frame{g.world_gpu(world), scene, camera.eye, camera.projection * camera.view};
   g.ensure_targets(width, height, samples_);
-
-  // clear the multisampled target
-  gl.BindFramebuffer(GL_FRAMEBUFFER, g.msaa_fbo);
-  gl.Viewport(0, 0, width, height);
-  gl.ClearColor(kBackground[0], kBackground[1], kBackground[2], 1.0f);
-  gl.Enable(GL_DEPTH_TEST);
-  gl.DepthFunc(GL_LESS);
-  gl.DepthMask(GL_TRUE);
-  gl.Disable(GL_BLEND);
-  gl.Disable(GL_CULL_FACE);
-  gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  gl.BlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-
-  const Eigen::Matrix4f view_proj = camera.projection * camera.view;
-  const Eigen::Matrix4f identity = Eigen::Matrix4f::Identity();
-  const Eigen::Vector4f no_tint = Eigen::Vector4f::Zero();
-  const auto use_lit = [&](const Eigen::Matrix4f& model, const Eigen::Vector4f& tint,
-                           float opacity) {
-    gl.UseProgram(g.lit.id);
-    gl.UniformMatrix4fv(g.lit.view_proj, 1, GL_FALSE, view_proj.data());
-    gl.UniformMatrix4fv(g.lit.model, 1, GL_FALSE, model.data());
-    gl.Uniform4fv(g.lit.tint, 1, tint.data());
-    gl.Uniform1f(g.lit.opacity, opacity);
-  };
-  const auto use_flat = [&](const Eigen::Matrix4f& model) {
-    gl.UseProgram(g.flat.id);
-    gl.UniformMatrix4fv(g.flat.view_proj, 1, GL_FALSE, view_proj.data());
-    gl.UniformMatrix4fv(g.flat.model, 1, GL_FALSE, model.data());
-  };
-
-  // closed meshes show no back faces: cull them
-  const auto cull = [&](bool closed) {
-    if (closed) {
-      gl.Enable(GL_CULL_FACE);
-    } else {
-      gl.Disable(GL_CULL_FACE);
-    }
-  };
-
-  // opaque world: the chunks in view, nearest first, the large triangles last (in their order)
-  use_lit(identity, no_tint, 1.0f);
-  cull(w.world_closed);
-  const Frustum view(view_proj);
-  g.chunk_order.clear();
-  for (std::size_t i = 0; i < w.large_first; ++i) {
-    if (!view.may_see(w.chunks[i])) continue;
-    const Eigen::Vector3f c(w.chunks[i].centre.data());
-    g.chunk_order.emplace_back((c - camera.eye).squaredNorm(), i);
-  }
-  std::sort(g.chunk_order.begin(), g.chunk_order.end());
-  for (std::size_t i = w.large_first; i < w.chunks.size(); ++i)
-    if (view.may_see(w.chunks[i])) g.chunk_order.emplace_back(0.0f, i);
-  for (const auto& [d, i] : g.chunk_order) {
-    g.draw_mesh(w.world, static_cast<GLint>(w.chunks[i].first),
-                static_cast<GLsizei>(w.chunks[i].count));
-  }
-  gl.Disable(GL_CULL_FACE);
-
-  // contact shadows of every robot, blended onto the floor
-  gl.Enable(GL_BLEND);
-  gl.DepthMask(GL_FALSE);
-  gl.Enable(GL_POLYGON_OFFSET_FILL);
-  gl.PolygonOffset(-1.0f, -2.0f);
-  for (const auto& r : scene.robots) {
-    use_flat(pose_matrix(r.pose));
-    g.draw_mesh(w.shadow, 0, w.shadow.count);
-  }
-  gl.Disable(GL_POLYGON_OFFSET_FILL);
-  gl.DepthMask(GL_TRUE);
-  gl.Disable(GL_BLEND);
-
-  // opaque robots
-  cull(w.robot_closed);
-  for (const auto& r : scene.robots) {
-    if (r.ghost) continue;
-    use_lit(pose_matrix(r.pose), r.tint, 1.0f);
-    g.draw_mesh(w.robot, 0, w.robot.count);
-  }
-  gl.Disable(GL_CULL_FACE);
-
-  // overlays that hide what is behind them
-  g.overlay_opaque.clear();
-  g.overlay_translucent.clear();
-  if (!scene.overlays.empty()) {
-    build_overlay_geometry(scene.overlays, g.overlay_opaque, g.overlay_translucent);
-  }
-  if (!g.overlay_opaque.empty()) {
-    use_flat(identity);
-    g.stream(g.overlay_opaque);
-  }
-
-  // ghosts: depth first, so that only each ghost's nearest surface is blended in
-  cull(w.robot_closed);
-  for (const auto& r : scene.robots) {
-    if (!r.ghost) continue;
-    use_lit(pose_matrix(r.pose), r.tint, kGhostOpacity);
-    gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    g.draw_mesh(w.robot, 0, w.robot.count);
-    gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    gl.Enable(GL_BLEND);
-    gl.DepthFunc(GL_LEQUAL);
-    gl.DepthMask(GL_FALSE);
-    g.draw_mesh(w.robot, 0, w.robot.count);
-    gl.DepthMask(GL_TRUE);
-    gl.DepthFunc(GL_LESS);
-    gl.Disable(GL_BLEND);
-  }
-
-  // translucent world (glass) and overlays, blended without writing depth
-  gl.Enable(GL_BLEND);
-  gl.DepthMask(GL_FALSE);
-  use_lit(identity, no_tint, 1.0f);
-  cull(w.world_closed);
-  g.draw_mesh(w.world, w.opaque_count, w.world.count - w.opaque_count);
-  gl.Disable(GL_CULL_FACE);
-  if (!g.overlay_translucent.empty()) {
-    use_flat(identity);
-    g.stream(g.overlay_translucent);
-  }
-  gl.DepthMask(GL_TRUE);
-  gl.Disable(GL_BLEND);
-  gl.BindVertexArray(0);
-
-  // resolve the samples into the single-sample target
-  gl.BindFramebuffer(GL_READ_FRAMEBUFFER, g.msaa_fbo);
-  gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, g.resolve_fbo);
-  gl.BlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  g.clear(width, height);
+  g.draw_opaque_world(frame);
+  g.draw_shadows(frame);
+  g.draw_opaque_robots(frame);
+  g.draw_opaque_overlays(frame);
+  g.draw_ghosts(frame);
+  g.draw_translucent(frame);
+  g.resolve(width, height);
 }
 
 void Renderer::finish() {
