@@ -109,6 +109,134 @@ std::string frame_index(std::size_t i) {
   return text;
 }
 
+// the frames' times: --from, --to and --every within the truth's span
+std::vector<double> times_of(const Args& args, const std::vector<TruthSample>& truth,
+                             double every) {
+  const double first = truth.front().t, last = truth.back().t;
+  const double from = args.number_or("from", first);
+  const double to = args.number_or("to", last);
+  const auto span =
+      "the truth's span [" + std::to_string(first) + ", " + std::to_string(last) + "]";
+  if (from < first || from > last)
+    throw Error("--from: " + std::to_string(from) + " is outside " + span);
+  if (to < first || to > last) throw Error("--to: " + std::to_string(to) + " is outside " + span);
+  if (from > to)
+    throw Error("--from " + std::to_string(from) + " is after --to " + std::to_string(to));
+  return frame_times(from, to, every);
+}
+
+void make_directory(const std::filesystem::path& out) {
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (!std::filesystem::is_directory(out))
+    throw Error("--out: cannot create the directory '" + out.string() + "'" +
+                (ec ? " (" + ec.message() + ")" : ""));
+}
+
+// the camera's name, checked once (make_camera throws for one the world does not have)
+std::string checked_camera(const World& world, std::string name, const Pose2& pose, double aspect) {
+  make_camera(world, name, pose, aspect);
+  return name;
+}
+
+// The figure's renders: the world, the camera (checked once), the two predictors replaying the
+// log and the renderer; each time's frames written as they are drawn and kept for the sheet.
+class FigureRenderer {
+ public:
+  FigureRenderer(const Args& args, const std::vector<TruthSample>& truth, const SyncLog& log,
+                 GlBackend backend, int width, int height)
+      : truth_(truth),
+        syncs_(log.messages()),
+        width_(width),
+        height_(height),
+        world_(load_world(args)),
+        aspect_(static_cast<double>(width) / height),
+        camera_(checked_camera(*world_, args.string_or("camera", default_camera(*world_)),
+                               truth.front().pose, aspect_)),
+        planner_(*world_),
+        extrapolation_(make_predictor("extrapolation", *world_, planner_)),
+        pss_(make_predictor("pss", *world_, planner_)),
+        renderer_(backend) {}
+
+  // the poses at time t and the three frames, written as STEM-true.png, ..; its entry of
+  // frames.json
+  nlohmann::ordered_json render(double t, const std::string& stem) {
+    replay_until(t);
+    const std::optional<Pose2> poses[3] = {truth_at(truth_, t).pose, predicted(*extrapolation_, t),
+                                           predicted(*pss_, t)};
+    nlohmann::ordered_json entry = {{"t", t}, {"poses", nlohmann::ordered_json::object()}};
+    for (std::size_t r = 0; r < std::size(kRows); ++r) {
+      entry["poses"][kRows[r].key] = pose_json(poses[r]);
+      Image image = render_row(kRows[r], poses[r], *poses[0]);
+      write_png(stem + "-" + kRows[r].key + ".png", image);
+      images_.push_back(std::move(image));
+    }
+    return entry;
+  }
+
+  // row r, column i is images()[i * 3 + r]
+  const std::vector<Image>& images() const { return images_; }
+
+ private:
+  // the predictors fed every sync stamped up to t (times only increase)
+  void replay_until(double t) {
+    while (next_ < syncs_.size() && syncs_[next_].stamp <= t) {
+      extrapolation_->sync(syncs_[next_]);
+      pss_->sync(syncs_[next_]);
+      ++next_;
+    }
+  }
+
+  static std::optional<Pose2> predicted(Predictor& p, double t) {
+    if (!p.synced()) return std::nullopt;
+    return p.predict(t).pose;
+  }
+
+  // a robot not predicted yet is not drawn; the camera then follows the true robot
+  Image render_row(const Row& row, const std::optional<Pose2>& pose, const Pose2& truth) {
+    Scene scene;
+    if (pose) scene.robots.push_back({*pose, row.tint, false, row.key});
+    const Camera cam = make_camera(*world_, camera_, pose.value_or(truth), aspect_);
+    Image image = renderer_.render(*world_, scene, cam, width_, height_);
+    if (!pose) {
+      const int scale = width_ >= 200 ? 2 : 1;
+      draw_text(image, 4 * scale, 4 * scale, "no sync yet", {200, 30, 30}, scale);
+    }
+    return image;
+  }
+
+  const std::vector<TruthSample>& truth_;
+  const std::vector<SyncMessage>& syncs_;
+  const int width_, height_;
+  const std::unique_ptr<World> world_;
+  const double aspect_;
+  const std::string camera_;
+  const ValueIterationPlanner planner_;
+  const std::unique_ptr<Predictor> extrapolation_, pss_;
+  Renderer renderer_;
+  std::size_t next_ = 0;  // the next sync to replay
+  std::vector<Image> images_;
+};
+
+// the contact sheet: a row per kRows, a column per time
+void write_sheet(const std::filesystem::path& out, const std::vector<double>& times,
+                 const std::vector<Image>& images) {
+  std::vector<std::string> row_labels, column_labels;
+  for (const Row& r : kRows) row_labels.push_back(r.label);
+  for (const double t : times) column_labels.push_back(column_label(t));
+  std::vector<const Image*> cells;
+  for (std::size_t r = 0; r < std::size(kRows); ++r)
+    for (std::size_t i = 0; i < times.size(); ++i)
+      cells.push_back(&images[i * std::size(kRows) + r]);
+  write_png(out / "sheet.png", compose_contact_sheet(row_labels, column_labels, cells));
+}
+
+void write_frames_json(const std::filesystem::path& out, const nlohmann::ordered_json& frames) {
+  std::ofstream json(out / "frames.json");
+  json << frames.dump(2) << "\n";
+  if (!json) throw Error("--out: cannot write '" + (out / "frames.json").string() + "'");
+}
+
 }  // namespace
 
 int run_frames(int argc, char** argv) {
@@ -155,17 +283,7 @@ int run_frames(int argc, char** argv) {
   args.string("world");  // required: checked before the slow work
 
   const std::vector<TruthSample> truth = read_truth_log(args.string("truth"));
-  const double first = truth.front().t, last = truth.back().t;
-  const double from = args.number_or("from", first);
-  const double to = args.number_or("to", last);
-  const auto span =
-      "the truth's span [" + std::to_string(first) + ", " + std::to_string(last) + "]";
-  if (from < first || from > last)
-    throw Error("--from: " + std::to_string(from) + " is outside " + span);
-  if (to < first || to > last) throw Error("--to: " + std::to_string(to) + " is outside " + span);
-  if (from > to)
-    throw Error("--from " + std::to_string(from) + " is after --to " + std::to_string(to));
-  const std::vector<double> times = frame_times(from, to, every);
+  const std::vector<double> times = times_of(args, truth, every);
   check_sheet_size(times.size(), width, height);
 
   const std::string syncs_path = args.string("syncs");
@@ -174,71 +292,15 @@ int run_frames(int argc, char** argv) {
   if (log.dropped() > 0)
     std::cerr << "pss frames: dropped " << log.dropped()
               << " syncs not newer than the one before\n";
-
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (!std::filesystem::is_directory(out))
-    throw Error("--out: cannot create the directory '" + out.string() + "'" +
-                (ec ? " (" + ec.message() + ")" : ""));
-
-  // the world, the camera (checked once), the predictors and the renderer
-  const auto world = load_world(args);
-  const std::string camera = args.string_or("camera", default_camera(*world));
-  const double aspect = static_cast<double>(width) / height;
-  make_camera(*world, camera, truth.front().pose, aspect);
-  const ValueIterationPlanner planner(*world);
-  const auto extrapolation = make_predictor("extrapolation", *world, planner);
-  const auto pss = make_predictor("pss", *world, planner);
-  Predictor* const predictors[] = {extrapolation.get(), pss.get()};
-  Renderer renderer(backend);
+  make_directory(out);
 
   // each time: the poses, the three frames; the images are kept for the sheet
-  const auto& syncs = log.messages();
-  std::size_t next = 0;
-  std::vector<Image> images;
-  images.reserve(times.size() * std::size(kRows));
+  FigureRenderer figure(args, truth, log, backend, width, height);
   nlohmann::ordered_json frames = nlohmann::ordered_json::array();
-  for (std::size_t i = 0; i < times.size(); ++i) {
-    const double t = times[i];
-    while (next < syncs.size() && syncs[next].stamp <= t) {
-      for (Predictor* p : predictors) p->sync(syncs[next]);
-      ++next;
-    }
-    std::optional<Pose2> poses[3] = {truth_at(truth, t).pose, std::nullopt, std::nullopt};
-    for (std::size_t p = 0; p < 2; ++p)
-      if (predictors[p]->synced()) poses[p + 1] = predictors[p]->predict(t).pose;
-
-    nlohmann::ordered_json entry = {{"t", t}, {"poses", nlohmann::ordered_json::object()}};
-    for (std::size_t r = 0; r < std::size(kRows); ++r) {
-      entry["poses"][kRows[r].key] = pose_json(poses[r]);
-      // a robot not predicted yet is not drawn; the camera then follows the true robot
-      Scene scene;
-      if (poses[r]) scene.robots.push_back({*poses[r], kRows[r].tint, false, kRows[r].key});
-      const Camera cam = make_camera(*world, camera, poses[r].value_or(*poses[0]), aspect);
-      Image image = renderer.render(*world, scene, cam, width, height);
-      if (!poses[r]) {
-        const int scale = width >= 200 ? 2 : 1;
-        draw_text(image, 4 * scale, 4 * scale, "no sync yet", {200, 30, 30}, scale);
-      }
-      write_png(out / (frame_index(i) + "-" + kRows[r].key + ".png"), image);
-      images.push_back(std::move(image));
-    }
-    frames.push_back(std::move(entry));
-  }
-
-  // the sheet: row r, column i is images[i * 3 + r]
-  std::vector<std::string> row_labels, column_labels;
-  for (const Row& r : kRows) row_labels.push_back(r.label);
-  for (const double t : times) column_labels.push_back(column_label(t));
-  std::vector<const Image*> cells;
-  for (std::size_t r = 0; r < std::size(kRows); ++r)
-    for (std::size_t i = 0; i < times.size(); ++i)
-      cells.push_back(&images[i * std::size(kRows) + r]);
-  write_png(out / "sheet.png", compose_contact_sheet(row_labels, column_labels, cells));
-
-  std::ofstream json(out / "frames.json");
-  json << frames.dump(2) << "\n";
-  if (!json) throw Error("--out: cannot write '" + (out / "frames.json").string() + "'");
+  for (std::size_t i = 0; i < times.size(); ++i)
+    frames.push_back(figure.render(times[i], (out / frame_index(i)).string()));
+  write_sheet(out, times, figure.images());
+  write_frames_json(out, frames);
 
   std::cout << nlohmann::ordered_json{{"frames", times.size()}, {"out", out.string()}}.dump()
             << "\n";
