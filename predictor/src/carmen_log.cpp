@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <optional>
 
 namespace pss {
 
@@ -77,120 +78,141 @@ bool same_pose(const Pose2& a, const Pose2& b) {
 
 constexpr std::size_t kMaxBeams = 100000;
 
+// FLASER / RLASER (the old format): 180 degrees of beams, the laser `offset` ahead of the robot
+CarmenScan read_old_laser(const FieldReader& f, bool rear, double offset) {
+  const char* layout =
+      "n r1 .. rn x y theta odom_x odom_y odom_theta timestamp host logger_timestamp";
+  f.need(2, layout);
+  const std::size_t n = f.count(1, "beam count", kMaxBeams);
+  f.need(2 + n + 9, layout);
+  CarmenScan s;
+  s.ranges.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    s.ranges.push_back(static_cast<float>(f.number(2 + i, "range")));
+  const std::size_t k = 2 + n;
+  s.pose = {f.number(k, "x"), f.number(k + 1, "y"), wrap_angle(f.number(k + 2, "theta"))};
+  f.number(k + 3, "odom_x");
+  f.number(k + 4, "odom_y");
+  f.number(k + 5, "odom_theta");
+  s.t = f.number(k + 6, "timestamp");
+  s.laser = laser_of(s.pose, offset, rear);
+  s.start_angle = -0.5 * std::numbers::pi;
+  s.angle_step = n > 1 ? std::numbers::pi / static_cast<double>(n - 1) : 0.0;
+  return s;
+}
+
+// ROBOTLASER1: the laser's own pose and field of view
+CarmenScan read_robot_laser(const FieldReader& f) {
+  const char* layout =
+      "type start fov resolution max_range accuracy remission_mode n r1 .. rn m e1 .. em "
+      "laser_x laser_y laser_theta robot_x robot_y robot_theta tv rv forward_safety "
+      "side_safety turn_axis timestamp host logger_timestamp";
+  f.need(9, layout);
+  const std::size_t n = f.count(8, "beam count", kMaxBeams);
+  f.need(9 + n + 1, layout);
+  const std::size_t m = f.count(9 + n, "remission count", kMaxBeams);
+  const std::size_t k = 10 + n + m;
+  f.need(k + 14, layout);
+  CarmenScan s;
+  s.start_angle = f.number(2, "start_angle");
+  const double fov = f.number(3, "field_of_view");
+  s.max_range = f.number(5, "maximum_range");
+  s.angle_step = n > 1 ? fov / static_cast<double>(n - 1) : 0.0;
+  s.ranges.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    s.ranges.push_back(static_cast<float>(f.number(9 + i, "range")));
+  s.laser = {f.number(k, "laser_x"), f.number(k + 1, "laser_y"),
+             wrap_angle(f.number(k + 2, "laser_theta"))};
+  s.pose = {f.number(k + 3, "robot_x"), f.number(k + 4, "robot_y"),
+            wrap_angle(f.number(k + 5, "robot_theta"))};
+  s.t = f.number(k + 11, "timestamp");
+  return s;
+}
+
+// ODOM; `last_laser` the laser line just before it, when only skipped lines came between: an
+// ODOM line at its pose is the odometry rebased on it
+CarmenOdometry read_odometry(const FieldReader& f, const CarmenScan* last_laser) {
+  f.need(10, "x y theta tv rv accel timestamp host logger_timestamp");
+  CarmenOdometry o;
+  o.pose = {f.number(1, "x"), f.number(2, "y"), wrap_angle(f.number(3, "theta"))};
+  f.number(4, "tv");
+  f.number(5, "rv");
+  f.number(6, "accel");
+  // a rebasing line carries no real timestamp (0, or whatever memory held): not checked
+  if (last_laser != nullptr && same_pose(o.pose, last_laser->pose)) {
+    o.reset = true;
+    o.t = last_laser->t;
+  } else {
+    o.t = f.number(7, "timestamp");
+  }
+  return o;
+}
+
+// The log, line by line: the messages it knows into `log`, the rest counted as skipped.
+class CarmenParser {
+ public:
+  explicit CarmenParser(const std::string& name) { log_.name = name; }
+
+  void line(std::string_view line) {
+    ++log_.lines;
+    const auto fields = split(line);
+    if (fields.empty() || fields[0].front() == '#') {
+      ++log_.skipped;
+      return;
+    }
+    const FieldReader f(fields, log_.name + ":" + std::to_string(log_.lines));
+    const std::string_view kind = fields[0];
+    if (kind == "FLASER" || kind == "RLASER") {
+      const bool rear = kind == "RLASER";
+      add_scan(read_old_laser(f, rear, rear ? rear_offset_ : front_offset_));
+    } else if (kind == "ROBOTLASER1") {
+      add_scan(read_robot_laser(f));
+    } else if (kind == "ODOM") {
+      CarmenOdometry o = read_odometry(f, last_laser_ ? &log_.scans[*last_laser_] : nullptr);
+      o.line = log_.lines;
+      last_laser_.reset();
+      log_.odometry.push_back(o);
+    } else {
+      // parameters the laser poses need; everything else is skipped
+      if (kind == "PARAM" && fields.size() >= 3) {
+        if (fields[1] == "robot_frontlaser_offset") front_offset_ = f.number(2, "value");
+        if (fields[1] == "robot_rearlaser_offset") rear_offset_ = f.number(2, "value");
+      }
+      ++log_.skipped;
+    }
+  }
+
+  CarmenLog finish() && {
+    if (log_.scans.empty())
+      throw Error(log_.name + ": no corrected poses (no FLASER, RLASER or ROBOTLASER1 line)");
+    return std::move(log_);
+  }
+
+ private:
+  void add_scan(CarmenScan s) {
+    s.line = log_.lines;
+    last_laser_ = log_.scans.size();
+    log_.scans.push_back(std::move(s));
+  }
+
+  CarmenLog log_;
+  double front_offset_ = 0.0, rear_offset_ = 0.0;
+  // the laser line just read, while only skipped lines follow it
+  std::optional<std::size_t> last_laser_;
+};
+
 }  // namespace
 
 CarmenLog parse_carmen_log(std::string_view text, const std::string& name) {
-  CarmenLog log;
-  log.name = name;
-  double front_offset = 0.0, rear_offset = 0.0;
-  // the laser line just read, while only skipped lines follow it: the next ODOM line at its
-  // pose is the odometry rebased on it
-  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
-  std::size_t last_laser = kNone;
-
+  CarmenParser parser(name);
   std::size_t pos = 0;
   while (pos < text.size()) {
     std::size_t end = text.find('\n', pos);
     if (end == std::string_view::npos) end = text.size();
-    const std::string_view line = text.substr(pos, end - pos);
+    parser.line(text.substr(pos, end - pos));
     pos = end + 1;
-    ++log.lines;
-    const auto fields = split(line);
-    if (fields.empty() || fields[0].front() == '#') {
-      ++log.skipped;
-      continue;
-    }
-    const std::string where = name + ":" + std::to_string(log.lines);
-    const FieldReader f(fields, where);
-    const std::string_view kind = fields[0];
-
-    // laser lines: FLASER / RLASER (old format) and ROBOTLASER1
-    if (kind == "FLASER" || kind == "RLASER") {
-      f.need(2, "n r1 .. rn x y theta odom_x odom_y odom_theta timestamp host logger_timestamp");
-      const std::size_t n = f.count(1, "beam count", kMaxBeams);
-      f.need(2 + n + 9,
-             "n r1 .. rn x y theta odom_x odom_y odom_theta timestamp host logger_timestamp");
-      const bool rear = kind == "RLASER";
-      CarmenScan s;
-      s.line = log.lines;
-      s.ranges.reserve(n);
-      for (std::size_t i = 0; i < n; ++i)
-        s.ranges.push_back(static_cast<float>(f.number(2 + i, "range")));
-      const std::size_t k = 2 + n;
-      s.pose = {f.number(k, "x"), f.number(k + 1, "y"), wrap_angle(f.number(k + 2, "theta"))};
-      f.number(k + 3, "odom_x");
-      f.number(k + 4, "odom_y");
-      f.number(k + 5, "odom_theta");
-      s.t = f.number(k + 6, "timestamp");
-      s.laser = laser_of(s.pose, rear ? rear_offset : front_offset, rear);
-      s.start_angle = -0.5 * std::numbers::pi;
-      s.angle_step = n > 1 ? std::numbers::pi / static_cast<double>(n - 1) : 0.0;
-      last_laser = log.scans.size();
-      log.scans.push_back(std::move(s));
-      continue;
-    }
-    if (kind == "ROBOTLASER1") {
-      const char* layout =
-          "type start fov resolution max_range accuracy remission_mode n r1 .. rn m e1 .. em "
-          "laser_x laser_y laser_theta robot_x robot_y robot_theta tv rv forward_safety "
-          "side_safety turn_axis timestamp host logger_timestamp";
-      f.need(9, layout);
-      const std::size_t n = f.count(8, "beam count", kMaxBeams);
-      f.need(9 + n + 1, layout);
-      const std::size_t m = f.count(9 + n, "remission count", kMaxBeams);
-      const std::size_t k = 10 + n + m;
-      f.need(k + 14, layout);
-      CarmenScan s;
-      s.line = log.lines;
-      s.start_angle = f.number(2, "start_angle");
-      const double fov = f.number(3, "field_of_view");
-      s.max_range = f.number(5, "maximum_range");
-      s.angle_step = n > 1 ? fov / static_cast<double>(n - 1) : 0.0;
-      s.ranges.reserve(n);
-      for (std::size_t i = 0; i < n; ++i)
-        s.ranges.push_back(static_cast<float>(f.number(9 + i, "range")));
-      s.laser = {f.number(k, "laser_x"), f.number(k + 1, "laser_y"),
-                 wrap_angle(f.number(k + 2, "laser_theta"))};
-      s.pose = {f.number(k + 3, "robot_x"), f.number(k + 4, "robot_y"),
-                wrap_angle(f.number(k + 5, "robot_theta"))};
-      s.t = f.number(k + 11, "timestamp");
-      last_laser = log.scans.size();
-      log.scans.push_back(std::move(s));
-      continue;
-    }
-
-    // odometry
-    if (kind == "ODOM") {
-      f.need(10, "x y theta tv rv accel timestamp host logger_timestamp");
-      CarmenOdometry o;
-      o.line = log.lines;
-      o.pose = {f.number(1, "x"), f.number(2, "y"), wrap_angle(f.number(3, "theta"))};
-      f.number(4, "tv");
-      f.number(5, "rv");
-      f.number(6, "accel");
-      // a rebasing line carries no real timestamp (0, or whatever memory held): not checked
-      if (last_laser != kNone && same_pose(o.pose, log.scans[last_laser].pose)) {
-        o.reset = true;
-        o.t = log.scans[last_laser].t;
-      } else {
-        o.t = f.number(7, "timestamp");
-      }
-      last_laser = kNone;
-      log.odometry.push_back(o);
-      continue;
-    }
-
-    // parameters the laser poses need; everything else is skipped
-    if (kind == "PARAM" && fields.size() >= 3) {
-      if (fields[1] == "robot_frontlaser_offset") front_offset = f.number(2, "value");
-      if (fields[1] == "robot_rearlaser_offset") rear_offset = f.number(2, "value");
-    }
-    ++log.skipped;
   }
-
-  if (log.scans.empty())
-    throw Error(name + ": no corrected poses (no FLASER, RLASER or ROBOTLASER1 line)");
-  return log;
+  return std::move(parser).finish();
 }
 
 std::size_t spread_odometry_stamps(CarmenLog& log) {
