@@ -181,16 +181,7 @@ std::string ros_robot_id(const std::string& ns) {
   return id.empty() ? "ros" : id;
 }
 
-int bridge_ros(int argc, char** argv) {
-  // NAME:=VALUE arguments (remappings, __ns, __name) are ROS's
-  std::vector<std::string> ros_args;
-  std::vector<char*> ours;
-  for (int i = 0; i < argc; ++i) {
-    if (std::string(argv[i]).find(":=") != std::string::npos)
-      ros_args.push_back(argv[i]);
-    else
-      ours.push_back(argv[i]);
-  }
+std::vector<OptionSpec> ros_options() {
   std::vector<OptionSpec> specs = {
       {"robot", "ID", "the robot id (default: the node's namespace, else ros)"},
       {"pose", "TOPIC",
@@ -201,6 +192,75 @@ int bridge_ros(int argc, char** argv) {
       {"period", "S", "seconds between syncs (default 1); a new goal is sent at once"},
   };
   append_server_options(specs);
+  return specs;
+}
+
+// the node's topics and period, with ROS's own NAME:=VALUE arguments
+RosNodeOptions ros_node_options(const Args& args, std::vector<std::string> ros_args) {
+  RosNodeOptions o;
+  o.pose_topic = args.string_or("pose", o.pose_topic);
+  o.odom_topic = args.string_or("odom", o.odom_topic);
+  o.goal_topic = args.string_or("goal", o.goal_topic);
+  o.period = args.number_or("period", o.period);
+  if (!(o.period >= 0.01 && o.period <= 3600.0)) throw Error("--period must lie in [0.01, 3600] s");
+  for (const auto* t : {&o.pose_topic, &o.odom_topic, &o.goal_topic})
+    if (t->empty()) throw Error("a topic name must not be empty");
+  o.ros_args = std::move(ros_args);
+  return o;
+}
+
+// --robot, when given, checked
+std::optional<std::string> robot_option(const Args& args) {
+  if (!args.has("robot")) return std::nullopt;
+  std::string robot = args.string("robot");
+  if (!valid_robot_id(robot))
+    throw Error("--robot: '" + robot.substr(0, 80) + "' does not match [A-Za-z0-9_-]{1,64}");
+  return robot;
+}
+
+// the sync of a sample of the node's topics
+SyncMessage sync_of(const RosSample& sample, const std::string& robot, std::uint64_t seq) {
+  SyncMessage m;
+  m.robot = robot;
+  m.stamp = sample.stamp;
+  m.seq = seq;
+  m.pose = {sample.x, sample.y, sample.theta};
+  m.v = sample.v;
+  m.omega = sample.omega;
+  if (sample.goal) m.goal = Eigen::Vector2d(sample.goal->first, sample.goal->second);
+  return m;
+}
+
+// the master first: say once that we wait for it; false when told to stop meanwhile
+bool wait_for_master(BridgeLog& log, const sigset_t& stop) {
+  if (RosNode::master_reachable()) return true;
+  log.line("waiting for the ROS master at " + RosNode::master_uri() + " (ROS_MASTER_URI)");
+  const timespec second{1, 0};
+  while (!RosNode::master_reachable())
+    if (sigtimedwait(&stop, nullptr, &second) >= 0) return false;
+  return true;
+}
+
+// the node's topics as resolved in its namespace: "a, b, c"
+std::string topic_list(const RosNode& node) {
+  std::string topics;
+  const nlohmann::ordered_json started = node.status();
+  for (const auto& [name, _] : started["topics"].items())
+    topics += (topics.empty() ? "" : ", ") + name;
+  return topics;
+}
+
+int bridge_ros(int argc, char** argv) {
+  // NAME:=VALUE arguments (remappings, __ns, __name) are ROS's
+  std::vector<std::string> ros_args;
+  std::vector<char*> ours;
+  for (int i = 0; i < argc; ++i) {
+    if (std::string(argv[i]).find(":=") != std::string::npos)
+      ros_args.push_back(argv[i]);
+    else
+      ours.push_back(argv[i]);
+  }
+  const std::vector<OptionSpec> specs = ros_options();
   const Args args(specs, static_cast<int>(ours.size()), ours.data());
   if (args.help()) {
     std::cout << usage(
@@ -220,23 +280,8 @@ int bridge_ros(int argc, char** argv) {
   }
   ServerOptions server = server_options(args);
   server.sender.workers = 1;  // one robot: one connection keeps its syncs in order
-  RosNodeOptions node_options;
-  node_options.pose_topic = args.string_or("pose", node_options.pose_topic);
-  node_options.odom_topic = args.string_or("odom", node_options.odom_topic);
-  node_options.goal_topic = args.string_or("goal", node_options.goal_topic);
-  node_options.period = args.number_or("period", node_options.period);
-  if (!(node_options.period >= 0.01 && node_options.period <= 3600.0))
-    throw Error("--period must lie in [0.01, 3600] s");
-  for (const auto* t :
-       {&node_options.pose_topic, &node_options.odom_topic, &node_options.goal_topic})
-    if (t->empty()) throw Error("a topic name must not be empty");
-  node_options.ros_args = ros_args;
-  std::optional<std::string> robot;
-  if (args.has("robot")) {
-    robot = args.string("robot");
-    if (!valid_robot_id(*robot))
-      throw Error("--robot: '" + robot->substr(0, 80) + "' does not match [A-Za-z0-9_-]{1,64}");
-  }
+  const RosNodeOptions node_options = ros_node_options(args, std::move(ros_args));
+  const std::optional<std::string> robot = robot_option(args);
 
   const sigset_t stop = block_stop_signals();
   BridgeLog log("pss bridge ros: ");
@@ -244,35 +289,13 @@ int bridge_ros(int argc, char** argv) {
   std::string id;
   std::uint64_t seq = 0;
   RosNode node(
-      node_options,
-      [&](const RosSample& sample) {
-        SyncMessage m;
-        m.robot = id;
-        m.stamp = sample.stamp;
-        m.seq = ++seq;
-        m.pose = {sample.x, sample.y, sample.theta};
-        m.v = sample.v;
-        m.omega = sample.omega;
-        if (sample.goal) m.goal = Eigen::Vector2d(sample.goal->first, sample.goal->second);
-        sender.send(std::move(m));
-      },
-      log);
+      node_options, [&](const RosSample& sample) { sender.send(sync_of(sample, id, ++seq)); }, log);
   id = robot ? *robot : ros_robot_id(RosNode::ns());
 
-  // the master first: say once that we wait for it, and stop when told to
-  if (!RosNode::master_reachable()) {
-    log.line("waiting for the ROS master at " + RosNode::master_uri() + " (ROS_MASTER_URI)");
-    const timespec second{1, 0};
-    while (!RosNode::master_reachable())
-      if (sigtimedwait(&stop, nullptr, &second) >= 0) return 0;
-  }
+  if (!wait_for_master(log, stop)) return 0;
   node.start();
-  std::string topics;  // as resolved in the node's namespace
-  const nlohmann::ordered_json started = node.status();
-  for (const auto& [name, _] : started["topics"].items())
-    topics += (topics.empty() ? "" : ", ") + name;
-  log.line("robot " + id + " from " + topics + " every " + format_seconds(node_options.period) +
-           " s to " + server.target);
+  log.line("robot " + id + " from " + topic_list(node) + " every " +
+           format_seconds(node_options.period) + " s to " + server.target);
   auto status = [&] {
     nlohmann::ordered_json j = {{"event", "status"}, {"robot", id}};
     j.update(node.status());
