@@ -36,6 +36,13 @@ ExperimentRun one_run(const World& world, const ValueIterationPlanner& planner,
     if (!lost && (run.arrived.empty() || run.arrived.back().stamp < syncs[s].stamp))
       run.arrived.push_back(syncs[s]);
   }
+  if (params.intent) {
+    const GoalOracle intent(run.reference.truth, *params.intent);
+    for (SyncMessage& m : run.arrived) {
+      m.goal = intent.goal_for(m.stamp);
+      m.path = intent.route_at(m.stamp);
+    }
+  }
   return run;
 }
 

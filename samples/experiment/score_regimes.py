@@ -11,7 +11,8 @@ runs of one log are phase shifts of one trajectory: their samples at one time ar
 independent); the pooled mean from 6 s, and PSS over extrapolation and over oracle from 6 s with a
 block bootstrap interval (2000 resamples of the blocks, seeded). A bin is "worse" where PSS's mean
 lies above the other's mean plus the other's half-width over samples (bins of >= 100 samples).
-Prints one markdown table per DIR, and writes everything as JSON with --json.
+Prints a summary (a row per place, a column per regime: NAME is PLACE/REGIME; places in --held-out
+are marked) and then one markdown table per DIR, and writes everything as JSON with --json.
 """
 import bisect
 import json
@@ -166,18 +167,56 @@ def markdown(name, r):
     return "\n".join(lines)
 
 
+def summary(everything, held_out):
+    places, regimes = [], []
+    for name in everything:
+        place, _, regime = name.partition("/")
+        if place not in places:
+            places.append(place)
+        if regime not in regimes:
+            regimes.append(regime)
+    lines = ["PSS / extrapolation pooled from 6 s (95% over 60 s blocks), and PSS / oracle; the bins "
+             "where PSS is worse than extrapolation (mean above its mean plus its half-width over "
+             "samples, bins of >= 100 samples).", "",
+             "| place | " + " | ".join(regimes) + " |", "|---|" + "---|" * len(regimes)]
+    for place in places:
+        row = [place + (" (held out)" if place in held_out else "")]
+        for regime in regimes:
+            r = everything.get(place + "/" + regime)
+            q = r and r["ratios"].get("extrapolation")
+            if not q:
+                row.append("–")
+                continue
+            o = r["ratios"].get("oracle")
+            cell = "%s (%s–%s)" % (fmt(q["ratio"], 2), fmt(q["ci95_blocks"][0], 2),
+                                   fmt(q["ci95_blocks"][1], 2))
+            if o:
+                cell += ", %s × oracle" % fmt(o["ratio"], 2)
+            worse = r["worse"].get("extrapolation")
+            cell += "; worse " + ", ".join(worse) + " s" if worse else ""
+            row.append(cell)
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv):
     out_json = None
-    if len(argv) >= 2 and argv[0] == "--json":
-        out_json, argv = argv[1], argv[2:]
+    held_out = []
+    while len(argv) >= 2 and argv[0] in ("--json", "--held-out"):
+        if argv[0] == "--json":
+            out_json = argv[1]
+        else:
+            held_out = argv[1].split(",")
+        argv = argv[2:]
     if not argv:
         print(__doc__, file=sys.stderr)
         return 2
     everything = {}
     for entry in argv:
         name, _, folder = entry.partition("=")
-        r = score(Path(folder))
-        everything[name] = r
+        everything[name] = score(Path(folder))
+    print(summary(everything, held_out))
+    for name, r in everything.items():
         print(markdown(name, r))
     if out_json:
         with open(out_json, "w") as f:

@@ -7,6 +7,7 @@ pss_add_test(predictor_tests
     evaluation_test.cpp
     experiment_test.cpp
     extrapolation_test.cpp
+    flow_map_test.cpp
     log_import_test.cpp
     mesh_test.cpp
     mission_test.cpp

@@ -191,6 +191,36 @@ TEST(EvaluateRuns, PredictsAtTheRateFromTheFirstPacketThatArrived) {
   EXPECT_THROW(evaluate_runs(*world, planner, {run}, {{"nonsense"}}), Error);
 }
 
+TEST(EvaluateRuns, TheOracleMovesAlongTheTrueRouteAtTheSyncsSpeed) {
+  const auto world = test::box_room(12.0f, 6.0f);
+  const ValueIterationPlanner planner(*world);
+  // the robot drives east along y = 2 at 0.5 m/s for 5 s, then north along x = 3.5
+  EvaluationRun run;
+  for (int i = 0; i <= 100; ++i) {
+    const double t = 0.1 * i, d = 0.5 * t;
+    const Pose2 p = d <= 2.5 ? Pose2{1.0 + d, 2.0, 0.0} : Pose2{3.5, 2.0 + (d - 2.5), 1.5708};
+    run.truth.push_back({t, p, 0.5, 0.0});
+  }
+  SyncMessage m;
+  m.stamp = 0.0;
+  m.pose = {1.0, 2.0, 0.0};
+  m.v = 0.5;
+  run.syncs.push_back(m);
+  EvaluationParams p;
+  p.predictors = {"oracle", "extrapolation"};
+  const EvaluationResult r = evaluate_runs(*world, planner, {run}, p);
+  const RunScore& s = r.runs[0];
+  // round the corner with the truth (1e-9: the truth's steps interpolated), where the
+  // extrapolation drives on east
+  for (std::size_t i = 0; i < s.t.size(); ++i) EXPECT_LT(s.error[0][i], 1e-9) << s.t[i];
+  EXPECT_GT(s.error[1].back(), 2.0);
+  // at half the speed the sync says, half as far along the route
+  run.syncs[0].v = 0.25;
+  const RunScore slow = evaluate_runs(*world, planner, {run}, p).runs[0];
+  EXPECT_NEAR(slow.predictions[0].back().pose.x, 3.5, 1e-9);  // 2.5 m on: the corner
+  EXPECT_NEAR(slow.predictions[0].back().pose.y, 2.0, 1e-9);
+}
+
 TEST(TruthLog, InterpolatesBetweenSamples) {
   const std::vector<TruthSample> truth = {{0.0, {0.0, 0.0, 3.0}, 0.0, 0.0},
                                           {1.0, {1.0, 2.0, -3.0}, 1.0, 0.0}};

@@ -98,6 +98,20 @@ TEST_F(PursuitTest, FollowsThePathToTheGoalAndStops) {
   EXPECT_GT(mid.pose.x, 2.5);
 }
 
+TEST_F(PursuitTest, ARobotsOwnPlanIsFollowedInsteadOfPlanningToItsGoal) {
+  PursuitPredictor p(*world_, *planner_);
+  SyncMessage m = moving_sync(0.0, {1.0, 1.0, 0.0}, 0.5, 0.0);
+  m.goal = Eigen::Vector2d(8.0, 1.0);  // straight on; the plan goes up and round
+  m.path = {{3.0, 1.0}, {3.0, 5.0}, {8.0, 5.0}, {8.0, 1.0}};
+  p.sync(m);
+  ASSERT_EQ(p.path().size(), 5u);  // the pose, then the plan as it is
+  // up the plan's second leg by 10 s (2 m on, then 3 m up it: y near 4, pursuit's corner cut)
+  EXPECT_GT(p.predict(10.0).pose.y, 3.0);
+  // and at its end, the goal, by 40 s (17 m at 0.5 m/s), within the stop tolerance of 0.3 m
+  const PredictedState end = p.predict(40.0);
+  EXPECT_LT(std::hypot(end.pose.x - 8.0, end.pose.y - 1.0), 0.35);
+}
+
 TEST_F(PursuitTest, WithoutAGoalItExtrapolates) {
   PursuitPredictor p(*world_, *planner_);
   p.sync(moving_sync(0.0, {1.0, 1.0, 0.0}, 0.3, 0.1));

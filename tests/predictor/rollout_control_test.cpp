@@ -265,5 +265,100 @@ TEST(RolloutControl, StandingWithoutAGoalItStays) {
   EXPECT_FALSE(c.control.arrived());  // it did not drive there
 }
 
+// A room 12 m x 6 m split at x = 6 by a wall with two doors 1 m wide, about y = 1 and y = 5.
+std::unique_ptr<World> two_doors(std::vector<Box2>& boxes) {
+  return test::walled("two-doors",
+                      {
+                          test::wall(-0.1, -0.1, 12.1, 0.0),  // south
+                          test::wall(-0.1, 6.0, 12.1, 6.1),   // north
+                          test::wall(-0.1, 0.0, 0.0, 6.0),    // west
+                          test::wall(12.0, 0.0, 12.1, 6.0),   // east
+                          test::wall(6.0, 0.0, 6.1, 0.5),     // the middle wall, below door A
+                          test::wall(6.0, 1.5, 6.1, 4.5),     // between the doors
+                          test::wall(6.0, 5.5, 6.1, 6.0),     // above door B
+                      },
+                      boxes);
+}
+
+TEST(RolloutControl, APlanThroughADoorIsFollowedWhereThePlannerWouldGoTheOtherWay) {
+  std::vector<Box2> boxes;
+  const auto world = two_doors(boxes);
+  const ValueIterationPlanner planner(*world);
+  // at (2, 1) heading east for a goal at (10, 1): the planner's way is door A, straight on; the
+  // robot's own plan goes round by door B
+  SyncMessage m = sync_at(0.0, {2.0, 1.0, 0.0}, 0.3, 0.0, Eigen::Vector2d(10.0, 1.0));
+  m.path = {{3.0, 2.5}, {5.0, 5.0}, {6.05, 5.0}, {7.0, 5.0}, {9.0, 2.5}, {10.0, 1.0}};
+  PssPredictor with_plan(*world, planner), without(*world, planner);
+  with_plan.sync(m);
+  SyncMessage bare = m;
+  bare.path.clear();
+  without.sync(bare);
+  // where each crosses the middle wall: through door B with its plan, door A without
+  auto crossing = [](PssPredictor& p) {
+    for (double t = 0.0; t < 120.0; t += 0.1)
+      if (const PredictedState q = p.predict(t); q.pose.x >= 6.05) return q.pose.y;
+    return -1.0;
+  };
+  EXPECT_GT(crossing(with_plan), 4.5);
+  EXPECT_LT(crossing(without), 1.5);
+  EXPECT_GE(crossing(without), 0.5);
+  // and it ends at the plan's end, the goal
+  const PredictedState end = with_plan.predict(120.0);
+  EXPECT_LT(std::hypot(end.pose.x - 10.0, end.pose.y - 1.0), 0.5);  // (the goal's tolerance and
+                                                                    // braking from its approach)
+}
+
+TEST(RolloutControl, APlanThroughAWallIsFollowedWhereItCanBeAndTheRobotStaysInFreeSpace) {
+  // a corridor closed by a wall at x = 5; the plan runs straight through it
+  std::vector<Box2> boxes;
+  const auto world = test::corridor_with_door(0.0, boxes);
+  const ValueIterationPlanner planner(*world);
+  SyncMessage m = sync_at(0.0, {2.0, 0.0, 0.0}, 0.4, 0.0);
+  for (double x = 2.5; x <= 10.0; x += 0.5) m.path.emplace_back(x, 0.0);
+  PssPredictor p(*world, planner);
+  p.sync(m);
+  double farthest = 0.0;
+  for (double t = 0.0; t <= 30.0; t += 0.1) {
+    const PredictedState q = p.predict(t);
+    // (the footprint, 0.26 m of the B21, stays clear of every wall)
+    ASSERT_GT(test::clearance(q.pose, boxes), world->robot().radius - 1e-6) << t;
+    farthest = std::max(farthest, q.pose.x);
+  }
+  // followed up to the wall: it got there (within the window's safety margin of it)
+  EXPECT_GT(farthest, 4.0);
+  EXPECT_LT(farthest, 5.0);
+}
+
+TEST(RolloutControl, WhereRobotsDroveTurnsARolloutWithoutAGoalAtTheCorner) {
+  std::vector<Box2> boxes;
+  const auto world = test::l_corridor(boxes);
+  const ValueIterationPlanner planner(*world);
+  // three times round the corner without a goal, a sync every 2 s at 0.5 m/s: east along y = 0,
+  // turned north at the corner, then north along x = 9
+  std::vector<SyncMessage> stream;
+  double t = 0.0;
+  for (int lap = 0; lap < 3; ++lap) {
+    for (double x = 1.0; x <= 9.0; x += 1.0, t += 2.0)
+      stream.push_back(sync_at(t, {x, 0.0, x < 9.0 ? 0.0 : 0.5 * std::numbers::pi}, 0.5, 0.0));
+    for (double y = 1.0; y <= 9.0; y += 1.0, t += 2.0)
+      stream.push_back(sync_at(t, {9.0, y, 0.5 * std::numbers::pi}, 0.5, 0.0));
+    t += 20.0;  // and back to the start, unseen
+  }
+  stream.push_back(sync_at(t, {3.0, 0.0, 0.0}, 0.5, 0.0));
+  PssParams params, no_flow;
+  no_flow.flow = false;
+  PssPredictor learned(*world, planner, params), blind(*world, planner, no_flow);
+  for (const auto& m : stream) {
+    learned.sync(m);
+    blind.sync(m);
+  }
+  ASSERT_NE(learned.flow(), nullptr);
+  // 32 s on: round the corner (the window turns it slowly in the corner's tight room) and 3 m up
+  // the north leg, where the robot went before; without the map it stays in the east leg, held
+  // at its end
+  EXPECT_GT(learned.predict(t + 32.0).pose.y, 3.0);
+  EXPECT_LT(blind.predict(t + 32.0).pose.y, 0.5);
+}
+
 }  // namespace
 }  // namespace pss

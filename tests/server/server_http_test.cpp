@@ -124,6 +124,22 @@ TEST_F(ServerTest, SyncThenStateAndRobots) {
   EXPECT_EQ(get_json("/api/v1/cameras")["cameras"].back()["name"], "onboard");
 }
 
+TEST_F(ServerTest, ARobotsPlanIsKeptInTheSyncsAndFollowed) {
+  start();
+  // driving east along the office's corridor, its plan 2 m on along it
+  const std::string plan = R"(, "path": [{"x": 4.0, "y": 0.0}, {"x": 5.0, "y": 0.0}])";
+  ASSERT_EQ(post_sync("rhino", sync_body(kNow - 2.0, 3.0, 0.0, 0.4, plan))->status, 200);
+  const auto sync = get_json("/api/v1/robots")["robots"][0]["sync"];
+  ASSERT_EQ(sync["path"].size(), 2u);
+  EXPECT_EQ(sync["path"][1]["x"].get<double>(), 5.0);
+  auto c = client();
+  const auto syncs = c.Get("/api/v1/robots/rhino/syncs");
+  ASSERT_TRUE(syncs);
+  EXPECT_EQ(parse_sync(std::string_view(syncs->body)).path.size(), 2u);
+  // followed: east, never beyond its end (its goal, 20 m on, lies beyond it: planned from there)
+  EXPECT_GT(get_json("/api/v1/robots/rhino/state")["x"].get<double>(), 3.0);
+}
+
 TEST_F(ServerTest, StaleSyncsAreDroppedAndCounted) {
   start();
   ASSERT_EQ(post_sync("r", sync_body(10.0, 3.0))->status, 200);
@@ -341,8 +357,10 @@ TEST_F(ServerTest, CatchingUpPlansTheRolloutOnceAndTheLookAheadsShadowsPerSync) 
   get_json("/api/v1/robots/a/state?t=45");
   const auto after = planner_->cache_stats();
   // 59 syncs caught up: the rollout plans once, from the newest; the look-ahead's shadow
-  // rollouts (one per candidate) start from each of the 59, as they must to learn from them
-  const std::size_t shadows = PssParams{}.lookahead_candidates.size();
+  // rollouts start from each of the 59, as they must to learn from them: one per look-ahead
+  // candidate trusting the goal, and the one trusting it while headed (the one trusting none
+  // plans nothing)
+  const std::size_t shadows = PssParams{}.lookahead_candidates.size() + 1;
   EXPECT_EQ(after.hits + after.misses, before.hits + before.misses + 1 + 59 * shadows);
 }
 
@@ -361,7 +379,15 @@ TEST_F(ServerTest, BadRequestsGetTheirStatusAndTheServerKeepsServing) {
   const std::string sync = "/api/v1/robots/good/sync";
   const std::string json = "application/json";
   const std::string big(70 * 1024, ' ');
+  // a plan of 1001 points, one too many (about 30 KB: within the body limit)
+  std::string plan = R"(, "path": [)";
+  for (int i = 0; i <= 1000; ++i) plan += (i ? ",{\"x\": " : "{\"x\": ") + std::to_string(i % 20) + ", \"y\": 0}";
+  plan += "]";
   const std::vector<BadRequest> table = {
+      {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, plan), 400},
+      {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, R"(, "path": {"x": 1, "y": 0})"), 400},
+      {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, R"(, "path": [{"x": 1, "y": "NaN"}])"), 400},
+      {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, R"(, "path": [{"x": 1}])"), 400},
       {"POST", sync, json, "{not json", 400},
       {"POST", sync, json, R"({"stamp": NaN, "pose": {"x": 1, "y": 0, "theta": 0}})", 400},
       {"POST", sync, json, sync_body(101, 3.0).replace(10, 3, "\"abc\""), 400},

@@ -41,6 +41,7 @@ int run_experiment(int argc, char** argv) {
   prepend_world_options(specs);
   append_evaluation_options(specs);
   append_reference_options(specs);
+  append_intent_options(specs, "the mission's goals, as the reference robot plans them");
   const Args args(specs, argc, argv);
   if (args.help()) {
     std::cout << usage(
@@ -63,6 +64,11 @@ int run_experiment(int argc, char** argv) {
   params.loss = packets.loss;
   params.seed = packets.seed;
   params.threads = static_cast<int>(args.integer_or("threads", 0, 0, 256));
+  if (args.has("goals") || args.has("plan")) {
+    GoalParams intent;
+    intent_options(args, intent);
+    params.intent = intent;
+  }
   const fs::path out = args.string("out");
   const auto world = load_world(args);
   const Mission mission = load_mission(args.string("mission"), *world);

@@ -37,20 +37,16 @@ std::string robot_id(const fs::path& log) {
 
 // the options every format takes: where to write and how the packets reach a viewer
 std::vector<OptionSpec> import_specs() {
-  return {
+  std::vector<OptionSpec> specs = {
       {"out", "DIR", "output folder (created)"},
       {"runs", "N", "sync streams, each with its own packet phase and losses (default 6)"},
       {"period", "S", "seconds between packets sent (default 6)"},
       {"loss", "P", "probability that a packet is lost (default 0.25)"},
       {"seed", "S", "seed of the losses (default 1)"},
-      {"goals", "RULE",
-       "the goal each sync tells: waypoint:M (the next stop, or the path's point M m on when that "
-       "is nearer; default waypoint:8), stop (the next stop however far) or none"},
-      {"plan", "M",
-       "each sync also carries the robot's route towards its next stop, at most M m, a point "
-       "every 0.5 m (default 0: none)"},
-      {"ahead", "M", "the same as --goals waypoint:M (not with --goals)"},
   };
+  append_intent_options(specs, "waypoint:8");
+  specs.push_back({"ahead", "M", "the same as --goals waypoint:M (not with --goals)"});
+  return specs;
 }
 
 const char* const kImportSynopsis =

@@ -191,6 +191,16 @@ EvaluationParams evaluation_params(const Args& args) {
   return p;
 }
 
+void append_intent_options(std::vector<OptionSpec>& specs, const std::string& fallback) {
+  specs.push_back({"goals", "RULE",
+                   "the goal each sync tells: waypoint:M (the next stop, or the path's point M m on "
+                   "when that is nearer), stop (the next stop however far) or none (default " +
+                       fallback + ")"});
+  specs.push_back({"plan", "M",
+                   "each sync also carries the robot's route towards its next stop, at most M m, "
+                   "a point every 0.5 m (default 0: none)"});
+}
+
 void intent_options(const Args& args, GoalParams& goals) {
   if (args.has("ahead") && args.has("goals"))
     throw UsageError("--ahead and --goals both say what goal the syncs carry: give one");

@@ -32,6 +32,8 @@ PacketOptions packet_options(const Args& args, PacketOptions defaults);
 // of its intent, for `pss import` and `pss experiment`; --ahead together with --goals is a
 // UsageError
 void intent_options(const Args& args, GoalParams& goals);
+// the --goals and --plan options (`fallback`: what the syncs tell without --goals)
+void append_intent_options(std::vector<OptionSpec>& specs, const std::string& fallback);
 
 // A truth log and a sync log (`pss predict`'s input); throw pss::Error when they cannot be
 // written

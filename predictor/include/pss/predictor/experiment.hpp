@@ -5,6 +5,10 @@
 // by time since the last packet (Figure 9) and by distance travelled since it (Figure 10).
 #pragma once
 
+#include <optional>
+
+#include "pss/predictor/log_import.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -25,6 +29,9 @@ struct ExperimentParams {
   int threads = 0;  // 0: every core
   ReferenceParams reference;
   EvaluationParams evaluation;  // predictors, query rate (the truth's), spread
+  // what the syncs tell of the robot's intent, from its true path as `pss import` makes it
+  // (the goal by its rule, the route to its next stop); none: the mission's goals as it plans them
+  std::optional<GoalParams> intent;
 };
 
 // One run of the reference robot and the packets of it that arrived.
