@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Fuzzes with libFuzzer (Debian's clang, AddressSanitizer and UndefinedBehaviorSanitizer):
 #   scripts/fuzz.sh TARGET MINUTES    TARGET: sync, query, ros_map, manifest, carmen, http_framer,
-#                                     or all (in turn)
+#                                     foxglove, or all (side by side, one per core)
 # Builds into build-fuzz/ (or $PSS_FUZZ_BUILD_DIR). Starts from the seeds in
 # tests/fuzz/corpus/TARGET; new inputs go to build-fuzz/corpus/TARGET, a crash or sanitizer
 # report to build-fuzz/artifacts/TARGET/ (and the run fails). Keep each such input, once fixed,
 # in tests/fuzz/corpus/TARGET: every build replays that corpus.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-all=(sync query ros_map manifest carmen http_framer)
+all=(sync query ros_map manifest carmen http_framer foxglove)
 if [[ $# -ne 2 ]]; then
   echo "usage: scripts/fuzz.sh TARGET|all MINUTES (TARGET: ${all[*]})" >&2
   exit 2

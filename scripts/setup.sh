@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
-# Installs what a fresh Debian 12 machine lacks to build, test and run PSS.
+# Installs what a fresh Debian 12 machine lacks to build, test and run PSS, and the official
+# Foxglove WebSocket client (the npm package @foxglove/ws-protocol, pinned by
+# tests/foxglove/package-lock.json) into the build tree ($PSS_BUILD_DIR, else build/) for the
+# Foxglove tests.
 # Idempotent: when every package is present it only checks, which takes a second or two.
 set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 packages=(
   # toolchain
@@ -12,8 +16,8 @@ packages=(
   libeigen3-dev libassimp-dev libembree-dev libpng-dev zlib1g-dev libturbojpeg0-dev
   # off-screen OpenGL: OSMesa and EGL (Mesa's llvmpipe on a CPU), GLSL validation at build time
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgles-dev libgl-dev libgbm-dev glslang-tools
-  # service
-  libcpp-httplib-dev nlohmann-json3-dev
+  # service (the Foxglove WebSocket server on Boost.Beast)
+  libcpp-httplib-dev nlohmann-json3-dev libboost-dev
   # the bridges: VDA 5050 over MQTT (the broker and its clients for the tests), ROS 1 (roscore
   # for the tests) and rosbags
   libmosquitto-dev mosquitto mosquitto-clients
@@ -28,16 +32,35 @@ packages=(
   clang-14 libclang-rt-14-dev llvm-14
   # the experiment's plots
   python3-matplotlib
-  # the browser viewer test (headless, driven over the DevTools protocol by node)
-  chromium nodejs
+  # the browser viewer test (headless, driven over the DevTools protocol by node), and npm for the
+  # official Foxglove client of the Foxglove tests
+  chromium nodejs npm
 )
+
+# the Foxglove client, into the build tree (again only when the lock file changed)
+install_foxglove_client() {
+  local dir=${PSS_BUILD_DIR:-$root/build}/foxglove-client
+  local lock=$root/tests/foxglove/package-lock.json
+  if [[ -f $dir/node_modules/@foxglove/ws-protocol/package.json ]] && cmp -s "$lock" "$dir/package-lock.json"; then
+    return 0
+  fi
+  echo "setup: installing the Foxglove client (@foxglove/ws-protocol) into $dir" >&2
+  mkdir -p "$dir"
+  cp "$root/tests/foxglove/package.json" "$lock" "$dir/"
+  (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error)
+}
 
 missing=()
 for p in "${packages[@]}"; do
+  # a nodejs that bundles npm (NodeSource's provides and conflicts with Debian's npm) has it
+  if [[ $p == npm ]] && command -v npm >/dev/null 2>&1; then continue; fi
   status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
   [[ "$status" == "install ok installed" ]] || missing+=("$p")
 done
-[[ ${#missing[@]} -eq 0 ]] && exit 0
+if [[ ${#missing[@]} -eq 0 ]]; then
+  install_foxglove_client
+  exit 0
+fi
 
 echo "setup: installing ${missing[*]}" >&2
 sudo=""
@@ -59,3 +82,4 @@ if [[ -d /run/systemd/system ]]; then
     if [[ " ${missing[*]} " == *" $unit "* ]]; then $sudo systemctl disable --now "$unit" || true; fi
   done
 fi
+install_foxglove_client

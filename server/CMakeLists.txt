@@ -31,19 +31,44 @@ add_library(pss::http_framer ALIAS pss_http_framer)
 target_include_directories(pss_http_framer PUBLIC include)
 target_link_libraries(pss_http_framer PRIVATE pss_options)
 
+# the Foxglove WebSocket protocol's bytes (serverInfo, advertise, frames, what clients send):
+# nlohmann-json only, so that its tests and its fuzz target build it alone
+add_library(pss_foxglove_protocol STATIC src/foxglove_protocol.cpp)
+add_library(pss::foxglove_protocol ALIAS pss_foxglove_protocol)
+target_include_directories(pss_foxglove_protocol PUBLIC include)
+target_link_libraries(pss_foxglove_protocol PUBLIC nlohmann_json::nlohmann_json PRIVATE pss_options)
+
+# the Foxglove channels' JSON schemas (foxglove/schemas), embedded like the viewer
+file(GLOB pss_foxglove_schema_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/foxglove/schemas/*.json)
+set(pss_foxglove_schemas_cpp ${CMAKE_CURRENT_BINARY_DIR}/foxglove_schemas.cpp)
+add_custom_command(
+  OUTPUT ${pss_foxglove_schemas_cpp}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${pss_foxglove_schemas_cpp} "-DFILES=${pss_foxglove_schema_files}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/foxglove/embed_schemas.cmake
+  DEPENDS ${pss_foxglove_schema_files} ${CMAKE_CURRENT_SOURCE_DIR}/foxglove/embed_schemas.cmake
+  COMMENT "Embedding the Foxglove schemas"
+  VERBATIM)
+
 add_library(pss_server STATIC
   src/connections.cpp
   src/demo_robot.cpp
+  src/foxglove_messages.cpp
+  src/foxglove_server.cpp
   src/frame_routes.cpp
   src/http_server.cpp
   src/render_pool.cpp
   src/stream_hub.cpp
   ${pss_web_cpp}
+  ${pss_foxglove_schemas_cpp}
 )
 add_library(pss::server ALIAS pss_server)
 target_include_directories(pss_server PUBLIC include PRIVATE src)
 target_link_libraries(pss_server PUBLIC pss::service pss::renderer PkgConfig::HTTPLIB
-                                        Threads::Threads pss_options PRIVATE pss::http_framer)
+                                        Threads::Threads pss_options
+                                 PRIVATE pss::http_framer pss::foxglove_protocol Boost::headers)
+# Beast's sources in their own unity batch: asio and cpp-httplib both define what the other
+# names (and Beast is the heaviest header here)
+set_source_files_properties(src/foxglove_server.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # the command-line front end; the HTTP service (pss_server) joins it here
 add_library(pss_cli STATIC

@@ -87,6 +87,14 @@ void Metrics::set_stream_metrics(std::function<std::string()> text) {
   stream_metrics_ = std::move(text);
 }
 
+void Metrics::set_text_metrics(const std::string& key, std::function<std::string()> text) {
+  const std::unique_lock lock(gauges_mutex_);
+  if (text)
+    text_metrics_[key] = std::move(text);
+  else
+    text_metrics_.erase(key);
+}
+
 void Metrics::set_gauge(const std::string& name, const std::string& help,
                         std::function<double()> value) {
   const std::unique_lock lock(gauges_mutex_);
@@ -139,6 +147,7 @@ std::string Metrics::prometheus() const {
       gauges += name + " " + format_exact(g.second()) + "\n";
     }
     if (stream_metrics_) gauges += stream_metrics_();
+    for (const auto& [key, text] : text_metrics_) gauges += text();
   }
   const std::lock_guard lock(mutex_);
   std::string out;

@@ -71,6 +71,7 @@ struct Service::Session {
   std::uint64_t accepted = 0, older = 0, duplicate = 0;
   SteadyClock::time_point last_used = SteadyClock::now();
   bool removed = false;   // forgotten (no data dir): a sync must find or make another session
+  bool announced = false;  // the robot listener was told it appeared (and not evicted since)
   std::uint64_t seq = 0;  // with a bus: the stream sequence of `newest` (0: none)
 
   // with a bus: this replica publishes the robot's syncs one at a time (taken before the state
@@ -96,6 +97,13 @@ struct Service::Session {
     ++accepted;
     push_bounded(recent, m, window);
     if (memory_history > 0) push_bounded(history, m, memory_history);
+  }
+
+  // whether the listener is to be told that the robot appeared (once until it is evicted)
+  bool announce() {
+    if (announced || !newest) return false;
+    announced = true;
+    return true;
   }
 
   // whether `m` is no newer than the newest: then it is counted and `result` says so
@@ -179,6 +187,7 @@ void Service::reload() {
     session->newest = std::move(newest.back());
     session->newest->robot = id;
     session->recent_loaded = false;
+    session->announced = true;  // robot_ids() lists it for a listener set later
     sessions_.emplace(id, std::move(session));
   }
 }
@@ -186,12 +195,18 @@ void Service::reload() {
 void Service::receive(const StoredSync& stored) {
   try {
     const SessionPtr s = session_for_sync(stored.message.robot);
-    const std::lock_guard lock(s->mutex);
-    if (s->take(stored, window_)) {
-      s->last_used = SteadyClock::now();
-      metrics_.add_counter("pss_stream_syncs_applied_total",
-                           "Syncs applied as the stream delivered them (other replicas' mostly).");
+    bool appeared = false;
+    {
+      const std::lock_guard lock(s->mutex);
+      if (s->take(stored, window_)) {
+        s->last_used = SteadyClock::now();
+        appeared = s->announce();
+        metrics_.add_counter(
+            "pss_stream_syncs_applied_total",
+            "Syncs applied as the stream delivered them (other replicas' mostly).");
+      }
     }
+    if (appeared) notify(s->id, RobotEvent::appeared);
   } catch (const ServiceError&) {
     // one robot more than --max-robots: this replica does not answer for it
     metrics_.add_counter("pss_stream_syncs_dropped_total",
@@ -306,17 +321,22 @@ SyncResult Service::submit_sync(std::string_view robot, std::string_view body,
     if (options_.bus) return publish(session_for_sync(m.robot), m, transport);
     for (;;) {
       const SessionPtr s = session_for_sync(m.robot);
-      const std::lock_guard lock(s->mutex);
-      if (s->removed) continue;  // forgotten meanwhile: a new session takes it
-      s->last_used = SteadyClock::now();
       SyncResult result;
       result.message = m;
-      if (s->stale(m, result)) {
-        metrics_.count_sync(transport, SyncOutcome::stale);
-        return result;
+      bool appeared = false;
+      {
+        const std::lock_guard lock(s->mutex);
+        if (s->removed) continue;  // forgotten meanwhile: a new session takes it
+        s->last_used = SteadyClock::now();
+        if (s->stale(m, result)) {
+          metrics_.count_sync(transport, SyncOutcome::stale);
+          return result;
+        }
+        if (store_) store_->append(s->id, to_json(m).dump());
+        s->apply(m, window_, options_.memory_history);
+        appeared = s->announce();
       }
-      if (store_) store_->append(s->id, to_json(m).dump());
-      s->apply(m, window_, options_.memory_history);
+      if (appeared) notify(s->id, RobotEvent::appeared);
       result.accepted = true;
       result.reason = "accepted";
       result.newest_stamp = m.stamp;
@@ -348,12 +368,17 @@ SyncResult Service::publish(const SessionPtr& s, const SyncMessage& m, std::stri
     // stored when the stream's newest of the robot is the one this replica has; else that one is
     // taken and the message compared with it again
     const Published p = options_.bus->publish(s->id, to_json(m).dump(), expected);
-    const std::lock_guard lock(s->mutex);
-    s->take(p.newest, window_);
+    bool appeared = false;
+    {
+      const std::lock_guard lock(s->mutex);
+      s->take(p.newest, window_);
+      appeared = s->announce();
+      result.newest_stamp = s->newest ? s->newest->stamp : m.stamp;
+    }
+    if (appeared) notify(s->id, RobotEvent::appeared);
     if (p.stored) {
       result.accepted = true;
       result.reason = "accepted";
-      result.newest_stamp = s->newest ? s->newest->stamp : m.stamp;
       metrics_.count_sync(transport, SyncOutcome::accepted);
       return result;
     }
@@ -458,7 +483,7 @@ std::size_t Service::evict_idle() {
     for (const auto& [id, s] : sessions_) all.push_back(s);
   }
   std::size_t evicted = 0;
-  std::vector<std::string> forget;
+  std::vector<std::string> forget, went;
   for (const SessionPtr& s : all) {
     // a robot in use is not idle; its predictors, recent syncs and history go
     const std::unique_lock predictor_lock(s->predictor_mutex, std::try_to_lock);
@@ -473,6 +498,8 @@ std::size_t Service::evict_idle() {
     std::deque<SyncMessage>().swap(s->recent);
     std::deque<SyncMessage>().swap(s->history);
     s->recent_loaded = false;
+    if (s->announced) went.push_back(s->id);
+    s->announced = false;
     ++evicted;
     if (!store_ && !options_.bus) forget.push_back(s->id);  // nothing to come back from
   }
@@ -490,7 +517,18 @@ std::size_t Service::evict_idle() {
   }
   if (evicted > 0)
     metrics_.add_counter("pss_robots_evicted_total", "Idle robots evicted from memory.", evicted);
+  for (const auto& id : went) notify(id, RobotEvent::evicted);
   return evicted;
+}
+
+void Service::set_robot_listener(RobotListener listener) {
+  const std::unique_lock lock(listener_mutex_);
+  listener_ = std::move(listener);
+}
+
+void Service::notify(const std::string& robot, RobotEvent event) const {
+  const std::shared_lock lock(listener_mutex_);
+  if (listener_) listener_(robot, event);
 }
 
 void Service::run_evictions() {

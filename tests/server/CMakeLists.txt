@@ -82,3 +82,26 @@ target_link_libraries(pss_vda5050_load PRIVATE PkgConfig::MOSQUITTO nlohmann_jso
 add_executable(pss_nats_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/nats_publish_load.cpp)
 target_link_libraries(pss_nats_load PRIVATE pss::service nlohmann_json::nlohmann_json
                                             Threads::Threads pss_options)
+
+# the Foxglove WebSocket server: its protocol's bytes, its messages, and the server in-process
+# driven by a Beast client (bad input, limits, a client that stops reading)
+pss_add_test(foxglove_tests
+  SOURCES
+    foxglove_protocol_test.cpp
+    foxglove_messages_test.cpp
+    foxglove_server_test.cpp
+  LIBS pss_server pss::foxglove_protocol Boost::headers nlohmann_json::nlohmann_json
+)
+
+# the official client: @foxglove/ws-protocol's FoxgloveClient (node, tests/foxglove/client_test.mjs;
+# scripts/setup.sh installs it into the build tree) against the server in-process, and the layout
+# file samples/foxglove/pss.json against what it advertises (run alone: it counts message rates)
+pss_add_test(foxglove_client_tests SERIAL
+  SOURCES
+    foxglove_client_test.cpp
+  LIBS pss_server nlohmann_json::nlohmann_json
+)
+target_compile_definitions(foxglove_client_tests PRIVATE
+  PSS_FOXGLOVE_CLIENT_DIR="${CMAKE_BINARY_DIR}/foxglove-client"
+  PSS_FOXGLOVE_TEST_DIR="${PROJECT_SOURCE_DIR}/tests/foxglove"
+  PSS_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")

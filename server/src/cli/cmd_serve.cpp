@@ -19,6 +19,7 @@
 #include "pss/predictor/world.hpp"
 #include "pss/renderer/gl_context.hpp"
 #include "pss/server/demo_robot.hpp"
+#include "pss/server/foxglove_server.hpp"
 #include "pss/server/http_server.hpp"
 #include "pss/server/metrics.hpp"
 #include "pss/server/render_pool.hpp"
@@ -87,6 +88,12 @@ int run_serve(int argc, char** argv) {
        "HTTP connections at most (default 256; beyond them the longest waiting gives way, or 503)"},
       {"read-timeout", "S",
        "a request's header, and then its body, must arrive within S seconds (default 10)"},
+      {"foxglove-port", "N",
+       "also serve Foxglove/Lichtblick on this port (Foxglove WebSocket protocol, same --bind; 0: "
+       "any free port; 8765 is the usual one)"},
+      {"foxglove-rate", "HZ", "Foxglove messages a second of each robot (default 10, at most 30)"},
+      {"max-foxglove-clients", "N",
+       "Foxglove clients at once (default 32; the next is refused with close code 1013)"},
       {"demo", "", "add a demo robot driving the world's mission and posting syncs with loss"},
       {"demo-mission", "M", "the demo's mission (default samples/missions/office-delivery.json)"},
   };
@@ -99,12 +106,14 @@ int run_serve(int argc, char** argv) {
         "[--allow-anonymous-sync] [--data-dir D | --nats URL[,URL..] [--nats-keep 10000] "
         "[--nats-replicas 1] [--nats-timeout 2]] [--log-max-mib 64] [--idle-evict 600] "
         "[--max-future 60] [--max-connections 256] [--read-timeout 10] [--planner-cache-mib 64] "
-        "[--clock-offset S] [--gl osmesa|egl] [--render-threads 2] [--max-streams 32] [--demo]",
+        "[--clock-offset S] [--gl osmesa|egl] [--render-threads 2] [--max-streams 32] "
+        "[--foxglove-port N [--foxglove-rate 10] [--max-foxglove-clients 32]] [--demo]",
         "Runs the PSS service: robots push sync messages (POST /api/v1/robots/ID/sync, or UDP);\n"
         "viewers get predicted states (/api/v1/robots/ID/state), frames\n"
         "(/api/v1/robots/ID/frame.png, frame.jpg) and MJPEG streams (stream.mjpeg, and /stream,\n"
-        "/snapshot as ROS web_video_server has them); the browser viewer is at /. Stops on\n"
-        "SIGINT/SIGTERM.",
+        "/snapshot as ROS web_video_server has them); the browser viewer is at /. With\n"
+        "--foxglove-port, Foxglove and Lichtblick connect to ws://HOST:N (channels /map, /tf,\n"
+        "/pss/ID/pose, /pss/ID/scene, /pss/ID/sync). Stops on SIGINT/SIGTERM.",
         specs);
     return 0;
   }
@@ -169,6 +178,14 @@ int run_serve(int argc, char** argv) {
       std::max(http_options.connections.workers, static_cast<int>(http_options.max_streams) + 32);
   if (!(render_options.cache_mib >= 0.0 && render_options.cache_mib <= 65536.0))
     throw Error("--frame-cache-mib: expected 0..65536");
+  // -1: no Foxglove server
+  const int foxglove_port = static_cast<int>(args.integer_or("foxglove-port", -1, 0, 65535));
+  FoxgloveOptions foxglove_options;
+  foxglove_options.rate = in_range(args, "foxglove-rate", 10.0, 0.1, 30.0);
+  foxglove_options.max_clients =
+      static_cast<std::size_t>(args.integer_or("max-foxglove-clients", 32, 1, 10000));
+  if (foxglove_port < 0 && (args.has("foxglove-rate") || args.has("max-foxglove-clients")))
+    throw Error("--foxglove-rate, --max-foxglove-clients: need --foxglove-port");
 
   // memory stays flat under load: frames are allocated by the render threads and freed by
   // others; with glibc's defaults every thread's arena keeps what it freed and the resident size
@@ -201,12 +218,21 @@ int run_serve(int argc, char** argv) {
   const int bound = http.bind(bind, port);
   std::unique_ptr<UdpIntake> udp;
   if (udp_port >= 0) udp = std::make_unique<UdpIntake>(service, metrics, bind, udp_port);
+  std::unique_ptr<FoxgloveServer> foxglove;
+  int foxglove_bound = 0;
+  if (foxglove_port >= 0) {
+    foxglove = std::make_unique<FoxgloveServer>(service, metrics, foxglove_options);
+    foxglove_bound = foxglove->bind(bind, foxglove_port);
+  }
   std::unique_ptr<DemoRobot> demo;
   if (mission)
     demo = std::make_unique<DemoRobot>(service, *world, planner, *mission, DemoOptions{});
   http.start();
+  if (foxglove) foxglove->start();
   std::cout << "pss serve: " << world->name() << " on http://" << bind << ":" << bound << "/"
             << (udp ? " (UDP syncs on port " + std::to_string(udp->port()) + ")" : "")
+            << (foxglove ? " (Foxglove on ws://" + bind + ":" + std::to_string(foxglove_bound) + ")"
+                         : "")
             << (service.requires_token() ? ", syncs need the token" : "") << ", "
             << service.robot_ids().size()
             << (bus ? " robots from the stream PSS_SYNCS at " + args.string("nats")
@@ -217,6 +243,7 @@ int run_serve(int argc, char** argv) {
   while (sigtimedwait(&stop_signals, nullptr, &trim_period) < 0) malloc_trim(0);
   std::cout << "pss serve: stopping" << std::endl;
   demo.reset();
+  if (foxglove) foxglove->stop();
   if (udp) udp->stop();
   http.stop();
   return 0;

@@ -48,6 +48,8 @@ class Metrics {
   // more exposition text (the MJPEG streams' metrics), called when the metrics are written, outside
   // the metrics' own lock; null removes it, waiting for a reading in progress
   void set_stream_metrics(std::function<std::string()> text);
+  // the same for another part (the Foxglove server), under its own key
+  void set_text_metrics(const std::string& key, std::function<std::string()> text);
   // A gauge read when the metrics are written (outside the metrics' own lock, so it may take
   // other locks); a null `value` removes it, waiting for a reading in progress.
   void set_gauge(const std::string& name, const std::string& help, std::function<double()> value);
@@ -75,6 +77,7 @@ class Metrics {
   mutable std::shared_mutex gauges_mutex_;
   std::function<std::size_t()> queue_depth_;
   std::function<std::string()> stream_metrics_;
+  std::map<std::string, std::function<std::string()>> text_metrics_;
   std::map<std::string, std::pair<std::string, std::function<double()>>> gauges_;
 };
 

@@ -97,6 +97,12 @@ struct Prediction {
   std::optional<PredictedState> pss, extrapolation;
 };
 
+// What became of a robot, for those who follow the fleet (the Foxglove server advertises and
+// removes its channels): it appeared (its first sync was taken, or its first since it was
+// evicted) or it was evicted (idle_evict).
+enum class RobotEvent { appeared, evicted };
+using RobotListener = std::function<void(const std::string& robot, RobotEvent event)>;
+
 class Service {
  public:
   // `world` and `planner` must outlive the service. Reloads the data directory when given
@@ -134,6 +140,11 @@ class Service {
   std::unique_ptr<SyncSlice> syncs(std::string_view robot, std::optional<double> from,
                                    std::optional<double> to, std::size_t limit) const;
   std::vector<std::string> robot_ids() const;
+  // Tells `listener` of every robot that appears or is evicted from now on (robot_ids() has those
+  // known before), on the thread that took the sync or evicted it, holding none of the service's
+  // locks: it must return quickly. One listener at a time; null removes it, waiting for a call in
+  // progress.
+  void set_robot_listener(RobotListener listener);
   // robots whose syncs and predictors are in memory (not evicted)
   std::size_t robots_in_memory() const;
 
@@ -165,6 +176,7 @@ class Service {
   void load_recent(Session& s);         // an evicted session's recent syncs, back from its log
   void keep_live(const SessionPtr& s);  // s was just asked for: it keeps its PSS predictor
   void run_evictions();
+  void notify(const std::string& robot, RobotEvent event) const;
 
   const World& world_;
   const ValueIterationPlanner& planner_;
@@ -176,6 +188,8 @@ class Service {
   std::map<std::string, SessionPtr, std::less<>> sessions_;
   std::mutex live_mutex_;
   LruCache<std::string, std::weak_ptr<Session>> live_;  // sessions holding a PSS predictor
+  mutable std::shared_mutex listener_mutex_;  // held (shared) while the listener is called
+  RobotListener listener_;
   // the eviction thread
   std::mutex evict_mutex_;
   std::condition_variable evict_wake_;
