@@ -113,8 +113,12 @@ FrameRoutes::Params FrameRoutes::parse(const httplib::Request& req, bool stream)
   q.predictor = query.predictor(true);
   q.camera = query.text("camera", default_camera(world));
   const auto names = camera_names(world);
-  if (std::find(names.begin(), names.end(), q.camera) == names.end())
-    throw ServiceError(400, "camera: no camera '" + q.camera.substr(0, 64) + "'");
+  if (std::find(names.begin(), names.end(), q.camera) == names.end()) {
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    throw ServiceError(400, "camera: no camera '" + q.camera.substr(0, 64) + "' (known: " +
+                                known + ")");
+  }
   if (query.has("t")) {
     if (stream)
       throw ServiceError(400,

@@ -185,6 +185,9 @@ async function loadPlan() {
   } catch (e) { $("status").textContent = String(e.message || e); }
 }
 
+// the colours of the plan's marks (its legend in index.html shows the same)
+const GHOST = "#4d8dff", PLAN = "#c58cff";
+
 // world (x, y) -> plan canvas pixels
 function planPoint(canvas, x, y) {
   const [x0, y0, x1, y1] = view.plan.bounds;
@@ -208,13 +211,13 @@ function drawRobot(g, canvas, pose, fill, options = {}) {
   if (fill) { g.fillStyle = fill; g.fill(); }
   g.strokeStyle = options.stroke || "#111";
   g.stroke();
-  g.setLineDash([]);
   g.beginPath();  // heading
   g.moveTo(0, 0);
   g.lineTo(r * 1.6, 0);
   g.strokeStyle = options.stroke || "#111";
   g.lineWidth = 2.5;
   g.stroke();
+  g.setLineDash([]);
   g.restore();
   return [px, py, r];
 }
@@ -249,6 +252,16 @@ function drawPlan() {
   const r = view.robots.find((x) => x.id === id);
   if (!r) return;
   const s = view.selected || view.states.get(id);
+  // the robot's own plan, when its syncs carry one
+  if (Array.isArray(r.sync.path) && r.sync.path.length > 1) {
+    g.strokeStyle = PLAN; g.lineWidth = 2;
+    g.beginPath();
+    r.sync.path.forEach((p, i) => {
+      const [x, y] = planPoint(canvas, p.x, p.y);
+      if (i === 0) g.moveTo(x, y); else g.lineTo(x, y);
+    });
+    g.stroke();
+  }
   if (r.sync.goal) {
     const [gx, gy] = planPoint(canvas, r.sync.goal.x, r.sync.goal.y);
     g.strokeStyle = "#ff3b30";
@@ -265,10 +278,6 @@ function drawPlan() {
   const [px, py] = planPoint(canvas, s.x, s.y);
   g.strokeStyle = "#ddd"; g.setLineDash([3, 3]); g.lineWidth = 1.5;
   g.beginPath(); g.moveTo(sx, sy); g.lineTo(px, py); g.stroke(); g.setLineDash([]);
-  if ($("ghost").checked && view.extrapolation) {
-    drawRobot(g, canvas, view.extrapolation, "rgba(51, 115, 242, 0.35)",
-      { stroke: "#3373f2", dashed: true });
-  }
   if ($("spread").checked && typeof s.spread === "number" && s.spread > 0) {
     g.beginPath();
     g.arc(px, py, s.spread * planScale(canvas), 0, 2 * Math.PI);
@@ -279,6 +288,11 @@ function drawPlan() {
     g.stroke();
   }
   const [, , rad] = drawRobot(g, canvas, s, ageColor(s.since_sync), { stroke: "#fff", width: 3, min: 9 });
+  // the extrapolation ghost over it, an outline only: where the two coincide (a robot standing
+  // still) the robot's disc shows through the ghost's dashes and neither looks broken
+  if ($("ghost").checked && view.extrapolation) {
+    drawRobot(g, canvas, view.extrapolation, null, { stroke: GHOST, dashed: true, width: 2.5, min: 9 });
+  }
   g.fillStyle = "#fff";
   g.font = "bold " + font + "px sans-serif";
   g.fillText(id, px + rad + 4, py - rad);

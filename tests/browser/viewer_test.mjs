@@ -120,6 +120,44 @@ try {
       if (Math.abs(without[i] - withSpread[i]) + Math.abs(without[i + 2] - withSpread[i + 2]) > 20) ++differ;
     return { differ, total: without.length / 4 };
   })()`);
+  // the ghost over the robot: the robot stands still, so the extrapolation is where PSS is. On
+  // the marker's edge (48 points round it) the ghost's blue dashes and the robot's white stroke
+  // both show; inside it (16 points halfway out, away from the heading lines that both draw
+  // along theta) the robot's fill is as it is without the ghost (the ghost is an outline only). Blue: b above r by 60 or more
+  // (the ghost's #4d8dff is 178 above; the plan's beige and white are below 30); white: each of
+  // r, g, b 190 or more (the stroke is #fff; the edge pixels are blended with what is beside)
+  result.ghost = await page.evaluate(`(() => {
+    const c = document.getElementById("plan"), g = c.getContext("2d");
+    const s = view.selected, e = view.extrapolation;
+    const [cx, cy] = planPoint(c, s.x, s.y);
+    const r = Math.max(view.robotRadius * planScale(c), 9);
+    // n points at radius, from "from" to 2 pi - "from" off the heading
+    const ring = (radius, n, from = 0) => {
+      const out = [];
+      for (let k = 0; k < n; ++k) {
+        const a = s.theta + from + (2 * Math.PI - 2 * from) * (k + 0.5) / n;
+        out.push(Array.from(g.getImageData(Math.floor(cx + radius * Math.cos(a)),
+                                           Math.floor(cy - radius * Math.sin(a)), 1, 1).data));
+      }
+      return out;
+    };
+    const blue = (p) => p[2] - p[0] >= 60, white = (p) => p[0] >= 190 && p[1] >= 190 && p[2] >= 190;
+    drawPlan();
+    const edge = ring(r, 48), inside = ring(r / 2, 16, Math.PI / 6);
+    document.getElementById("ghost").checked = false;
+    drawPlan();
+    const edgeOff = ring(r, 48), insideOff = ring(r / 2, 16, Math.PI / 6);
+    document.getElementById("ghost").checked = true;
+    drawPlan();
+    const legend = document.getElementById("plan-legend");
+    return { apart_m: Math.hypot(s.x - e.x, s.y - e.y),
+             blue: edge.filter(blue).length, white: edge.filter(white).length,
+             blue_off: edgeOff.filter(blue).length,
+             inside_same: inside.filter((p, i) => p.every((v, j) => v === insideOff[i][j])).length,
+             inside_total: inside.length,
+             legend: legend.textContent.replace(/\\s+/g, " ").trim(),
+             legend_shown: legend.offsetHeight > 0 };
+  })()`);
   // where the default view's 3D frame, its caption and the plan are in the 1280 x 800 window
   result.fit = await page.evaluate(`(() => {
     const box = (id) => { const r = document.getElementById(id).getBoundingClientRect();

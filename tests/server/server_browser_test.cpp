@@ -3,7 +3,8 @@
 // pixels differ from a render without it) and the spread of its state reply, and fits a 1280 x
 // 800 window; the MJPEG stream updates after a new sync, the fleet list follows a new robot, side
 // by side is side by side at 1280 wide, a phone's width scrolls only vertically, and the console
-// shows no errors.
+// shows no errors; the plan's legend names its marks and the extrapolation ghost over the robot
+// leaves both visible.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -124,6 +125,18 @@ TEST(ServerBrowser, ViewerShowsTheRobotStreamsAndFollowsTheFleet) {
   // a larger spread, a larger disc: every pixel 1 m from the robot changes under a 1.5 m spread
   // (a translucent blue over the plan); without one nothing is drawn there
   EXPECT_EQ(result["spread"]["differ"], result["spread"]["total"]) << result["spread"].dump();
+  // the ghost over the standing robot: both visible where they overlap (the ghost's dashes and
+  // the robot's stroke on the marker's edge), the robot's fill untouched by the ghost, and the
+  // plan's legend naming each mark
+  const auto& ghost = result["ghost"];
+  EXPECT_LT(ghost["apart_m"].get<double>(), 0.01) << ghost.dump();  // standing: one place
+  EXPECT_GT(ghost["blue"].get<int>(), 0) << ghost.dump();
+  EXPECT_GT(ghost["white"].get<int>(), 0) << ghost.dump();
+  EXPECT_EQ(ghost["blue_off"], 0) << ghost.dump();
+  EXPECT_EQ(ghost["inside_same"], ghost["inside_total"]) << ghost.dump();
+  EXPECT_EQ(ghost["legend"],
+            "✕goal robot (PSS) extrapolation ghost spread (1σ) newest sync robot's plan");
+  EXPECT_EQ(ghost["legend_shown"], true);
   // and in the 3D view: the frame shown is the follow camera's render with the robot (JPEG and
   // the browser's decoder: a few levels per pixel, edges ringing), and differs from the same
   // view rendered without it where the robot stands (the B21 covers about 4% of this view)

@@ -302,7 +302,9 @@ TEST_F(StreamServerTest, BadParametersAre400WithAJsonError) {
        "path, target, laser, sonar, got 'x'"},
       {"/api/v1/robots/r/frame.jpg?predictor=best",
        "predictor: expected pss, extrapolation or both, got 'best'"},
-      {"/api/v1/robots/r/frame.jpg?camera=roof", "camera: no camera 'roof'"},
+      {"/api/v1/robots/r/frame.jpg?camera=roof",
+       "camera: no camera 'roof' (known: corridor, lobby, office_1, overview, follow, top, "
+       "onboard)"},
       {"/api/v1/robots/r/frame.jpg?width=5000", "width: expected an integer 1..1920, got '5000'"},
       {"/api/v1/robots/r/stream.mjpeg?fps=0", "fps: expected a rate above 0 and at most 30, got 0"},
       {"/api/v1/robots/r/stream.mjpeg?fps=60",
