@@ -5,9 +5,11 @@
 # consistent hashing, the next replica when one is down, frames with an explicit t cached).
 # Replicas listen on PORT+1 .. PORT+N, NATS on PORT+N+1. Writes D/pids/NAME.pid for nats,
 # nginx, replica-1 .. replica-N, their output to D/logs/NAME.log, and stops them all on
-# SIGINT/SIGTERM. Options after -- go to every `pss serve`.
+# SIGINT/SIGTERM. Options after -- go to every `pss serve`. With --foxglove-port F every replica
+# also serves Foxglove (pss serve --foxglove-port, on F+1 .. F+N) and nginx proxies F to them.
 #
-#   deploy/local-cluster.sh [--replicas 3] [--port 8080] [--dir D] [--world W] [-- SERVE_OPTIONS]
+#   deploy/local-cluster.sh [--replicas 3] [--port 8080] [--foxglove-port F] [--dir D] [--world W]
+#                           [-- SERVE_OPTIONS]
 #
 # D defaults to a new directory under /tmp, W to the bundled office; the pss executable is
 # $PSS_BINARY, else build/server/pss of this checkout, else the pss on the PATH.
@@ -41,12 +43,13 @@ die() {
   exit 2
 }
 
-replicas=3 port=8080 dir="" world=""
+replicas=3 port=8080 foxglove="" dir="" world=""
 serve_options=()
 while [[ $# -gt 0 ]]; do
   case $1 in
     --replicas) replicas=${2:?--replicas: expected a number}; shift 2 ;;
     --port) port=${2:?--port: expected a port}; shift 2 ;;
+    --foxglove-port) foxglove=${2:?--foxglove-port: expected a port}; shift 2 ;;
     --dir) dir=${2:?--dir: expected a directory}; shift 2 ;;
     --world) world=${2:?--world: expected a world}; shift 2 ;;
     --) shift; serve_options=("$@"); break ;;
@@ -57,6 +60,10 @@ done
 [[ $replicas =~ ^[0-9]+$ && $replicas -ge 1 && $replicas -le 64 ]] || die "--replicas: expected 1..64"
 [[ $port =~ ^[0-9]+$ && $port -ge 1 && $((port + replicas + 1)) -le 65535 ]] ||
   die "--port: expected a port with room for $((replicas + 1)) more after it"
+if [[ -n $foxglove ]]; then
+  [[ $foxglove =~ ^[0-9]+$ && $foxglove -ge 1 && $((foxglove + replicas)) -le 65535 ]] ||
+    die "--foxglove-port: expected a port with room for $replicas more after it"
+fi
 [[ -n $world ]] || world=$root/models/office/world.json
 pss=${PSS_BINARY:-}
 [[ -n $pss ]] || { [[ -x $root/build/server/pss ]] && pss=$root/build/server/pss; } || true
@@ -121,8 +128,10 @@ wait_port "$nats_port" 100 || die "nats-server did not start (see $dir/logs/nats
 
 # the replicas
 for k in $(seq "$replicas"); do
+  fox=()
+  [[ -z $foxglove ]] || fox=(--foxglove-port $((foxglove + k)))
   start "replica-$k" "$pss" serve --world "$world" --port $((port + k)) \
-    --nats "nats://127.0.0.1:$nats_port" "${serve_options[@]}"
+    --nats "nats://127.0.0.1:$nats_port" "${fox[@]}" "${serve_options[@]}"
 done
 for k in $(seq "$replicas"); do
   wait_port $((port + k)) 600 || die "replica-$k did not start (see $dir/logs/replica-$k.log)"
@@ -132,7 +141,22 @@ done
 # too: they write under D, which may be private)
 {
   [[ $(id -u) -ne 0 ]] || echo "user root;"
-  awk -v port="$port" -v n="$replicas" '
+  awk -v port="$port" -v n="$replicas" -v fox="$foxglove" '
+    # the Foxglove part: its replicas and its port, or nothing without --foxglove-port
+    /# BEGIN Foxglove/ { in_fox = 1 }
+    in_fox {
+      if (/# END Foxglove/) in_fox = 0
+      if (fox == "") next
+      if (/^ *server 127\.0\.0\.1:[0-9]+ max_fails/) {
+        if (!fox_done) for (k = 1; k <= n; k++)
+          printf "        server 127.0.0.1:%d max_fails=1 fail_timeout=2s;\n", fox + k
+        fox_done = 1
+        next
+      }
+      if (/^ *listen 127\.0\.0\.1:[0-9]+;/) { printf "        listen 127.0.0.1:%d;\n", fox; next }
+      print
+      next
+    }
     /^ *server 127\.0\.0\.1:[0-9]+ max_fails/ {
       if (!done) for (k = 1; k <= n; k++)
         printf "        server 127.0.0.1:%d max_fails=1 fail_timeout=2s;\n", port + k
@@ -146,7 +170,9 @@ done
 start nginx nginx -p "$dir/nginx" -c "$dir/nginx/nginx.conf" -g "daemon off;"
 wait_port "$port" 100 || die "nginx did not start (see $dir/logs/nginx.log)"
 
-echo "local-cluster.sh: http://127.0.0.1:$port/ ($replicas replicas on ports $((port + 1))..$((port + replicas)), nats://127.0.0.1:$nats_port), in $dir"
+fox_note=""
+[[ -z $foxglove ]] || fox_note=", Foxglove on ws://127.0.0.1:$foxglove (replicas $((foxglove + 1))..$((foxglove + replicas)))"
+echo "local-cluster.sh: http://127.0.0.1:$port/ ($replicas replicas on ports $((port + 1))..$((port + replicas)), nats://127.0.0.1:$nats_port$fox_note), in $dir"
 # in the foreground until a signal; a replica that dies leaves the others serving
 while true; do
   sleep 1 &

@@ -55,7 +55,7 @@ add_dependencies(server_limits_tests pss)
 pss_add_test(server_cluster_tests SERIAL
   SOURCES
     server_cluster_test.cpp
-  LIBS pss_server nlohmann_json::nlohmann_json
+  LIBS pss_server nlohmann_json::nlohmann_json Boost::headers
 )
 target_compile_definitions(server_cluster_tests PRIVATE PSS_BINARY="$<TARGET_FILE:pss>"
                            PSS_CLUSTER_SCRIPT="${PROJECT_SOURCE_DIR}/deploy/local-cluster.sh")
@@ -105,3 +105,9 @@ target_compile_definitions(foxglove_client_tests PRIVATE
   PSS_FOXGLOVE_CLIENT_DIR="${CMAKE_BINARY_DIR}/foxglove-client"
   PSS_FOXGLOVE_TEST_DIR="${PROJECT_SOURCE_DIR}/tests/foxglove"
   PSS_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/samples")
+
+# the Foxglove server's benchmark command: robots posting, N Foxglove clients of a running
+# `pss serve --foxglove-port`, messages on time, send latency, the server's CPU
+add_executable(pss_foxglove_load ${CMAKE_CURRENT_SOURCE_DIR}/../load/foxglove_load.cpp)
+target_link_libraries(pss_foxglove_load PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+                                                Boost::headers Threads::Threads pss_options)

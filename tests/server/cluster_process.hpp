@@ -97,18 +97,26 @@ class NatsProcess {
 // deploy/local-cluster.sh --replicas N --port P --dir D --world office -- OPTIONS, in the
 // foreground as a user runs it, or (`from_a_script`) as `local-cluster.sh ... &` in a script,
 // a non-interactive shell that starts it with SIGINT ignored; stopped with SIGTERM (which stops
-// everything it started)
+// everything it started). With `foxglove` also --foxglove-port F (another block of free ports).
 class LocalCluster {
  public:
   LocalCluster(std::filesystem::path dir, int replicas, std::vector<std::string> serve_options,
-               bool from_a_script = false)
+               bool from_a_script = false, bool foxglove = false)
       : dir_(std::move(dir)), replicas_(replicas), port_(free_port_block(replicas + 2)) {
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     std::vector<std::string> args = {
         "bash",    PSS_CLUSTER_SCRIPT,         "--replicas", std::to_string(replicas),
         "--port",  std::to_string(port_),      "--dir",      dir_.string(),
-        "--world", office_manifest().string(), "--"};
+        "--world", office_manifest().string()};
+    if (foxglove) {
+      // a block apart from the first (free_port_block picks at random)
+      do foxglove_port_ = free_port_block(replicas + 1);
+      while (foxglove_port_ != 0 && foxglove_port_ <= port_ + replicas + 1 &&
+             foxglove_port_ + replicas >= port_);
+      args.insert(args.end(), {"--foxglove-port", std::to_string(foxglove_port_)});
+    }
+    args.push_back("--");
     args.insert(args.end(), serve_options.begin(), serve_options.end());
     if (from_a_script)
       args.insert(args.begin(),
@@ -148,6 +156,9 @@ class LocalCluster {
   int port() const { return port_; }                   // nginx
   int replica_port(int k) const { return port_ + k; }  // k = 1 .. N
   int nats_port() const { return port_ + replicas_ + 1; }
+  // nginx's Foxglove port, and replica k's (0 without foxglove)
+  int foxglove_port() const { return foxglove_port_; }
+  int replica_foxglove_port(int k) const { return foxglove_port_ + k; }
   std::string nats_url() const { return "nats://127.0.0.1:" + std::to_string(nats_port()); }
   const std::filesystem::path& dir() const { return dir_; }
   // the pid in D/pids/NAME.pid, or -1
@@ -162,6 +173,7 @@ class LocalCluster {
   std::filesystem::path dir_;
   int replicas_;
   int port_;
+  int foxglove_port_ = 0;
   std::unique_ptr<Process> script_;
   pid_t script_pid_ = -1;
   bool started_ = false;

@@ -5,7 +5,8 @@
 // stopped syncs answer 503 and viewing goes on; with NATS back syncs flow again. A replica's
 // memory with 1000 robots in the stream stays within the single server's bounds. --nats-keep N
 // keeps a robot's newest N syncs. nginx's own answers are JSON errors; the script stops on
-// SIGINT when a script started it in the background.
+// SIGINT when a script started it in the background. With --foxglove-port every replica serves
+// Foxglove for every robot, and nginx passes the WebSocket on.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "server/cluster_process.hpp"
+#include "server/foxglove_ws_client.hpp"
 #include "server/serve_process.hpp"
 #include "test_util.hpp"
 
@@ -431,6 +433,49 @@ TEST(Cluster, TheDeployConfigsAreValidAsTheyStand) {
                      {"PSS_NATS_NODE=nats-1"});
   EXPECT_EQ(nats.stop(0), 0) << nats.err();
   EXPECT_NE((nats.out() + nats.err()).find("is valid"), std::string::npos) << nats.err();
+}
+
+// deploy/local-cluster.sh --foxglove-port: a Foxglove client through nginx, and one on each
+// replica, sees every robot, whichever replica took its syncs, and gets its messages
+TEST(Cluster, EveryReplicaServesFoxgloveForEveryRobotAndNginxPassesItOn) {
+  if (const auto why = test::missing_cluster_programs(); !why.empty()) GTEST_SKIP() << why;
+  test::LocalCluster cluster(test_dir(), 2, kServeOptions, false, true);
+  ASSERT_TRUE(cluster.started()) << cluster.output();
+  ASSERT_GT(cluster.foxglove_port(), 0);
+  // robots spread over the replicas by nginx's hash of their ids
+  constexpr int kRobots = 6;
+  const double stamp = test::unix_now() - 1.0;
+  {
+    auto c = client(cluster.port());
+    for (int k = 0; k < kRobots; ++k) {
+      auto r = post_sync(*c, robot(k), stamp, 0);
+      ASSERT_TRUE(r);
+      ASSERT_EQ(r->status, 200) << r->body;
+    }
+  }
+  const auto sees_all = [&](int port, const std::string& who) {
+    test::WsClient ws(port);
+    ASSERT_TRUE(ws.ok()) << who;
+    EXPECT_EQ(ws.protocol(), "foxglove.websocket.v1") << who;
+    for (int k = 0; k < kRobots; ++k)
+      ASSERT_NE(ws.channel("/pss/" + robot(k) + "/pose", 20.0), 0u) << who << ": " << robot(k);
+    // and the messages of one of them
+    ASSERT_TRUE(ws.subscribe(1, ws.channels["/pss/" + robot(kRobots - 1) + "/pose"]));
+    int messages = 0;
+    for (int i = 0; i < 200 && messages < 3; ++i) {
+      const auto f = ws.read(5.0);
+      if (!f) break;
+      if (f->is_message() && f->subscription() == 1) ++messages;
+    }
+    EXPECT_EQ(messages, 3) << who;
+  };
+  sees_all(cluster.foxglove_port(), "through nginx");
+  sees_all(cluster.replica_foxglove_port(1), "replica 1");
+  sees_all(cluster.replica_foxglove_port(2), "replica 2");
+  // nginx passes a plain request on to a replica, which answers it 426
+  auto r = client(cluster.foxglove_port())->Get("/");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 426) << r->body;
 }
 
 // what nginx answers itself is JSON, as what the replicas answer (DESIGN.md): a body over the
