@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
 #include <deque>
 #include <list>
 #include <map>
@@ -58,7 +59,7 @@ std::vector<Eigen::Vector2d> plan_of(const M& m) {
   }
 }
 
-// send latencies (tick to frame written), with buckets fine enough for a p99 of a few ms
+// latencies of frames written, with buckets fine enough for a p99 of a few ms
 class LatencyHistogram {
  public:
   static constexpr std::array<double, 16> kBounds = {0.0005, 0.001, 0.002, 0.005, 0.01, 0.015,
@@ -75,8 +76,9 @@ class LatencyHistogram {
     std::uint64_t cumulative = 0;
     for (std::size_t i = 0; i < kBounds.size(); ++i) {
       cumulative += buckets_[i].load(std::memory_order_relaxed);
-      out += name + "_bucket{le=\"" + format_exact(kBounds[i]) + "\"} " +
-             std::to_string(cumulative) + "\n";
+      char le[32];
+      std::snprintf(le, sizeof le, "%g", kBounds[i]);  // 0.05, not 0.050000000000000003
+      out += name + "_bucket{le=\"" + le + "\"} " + std::to_string(cumulative) + "\n";
     }
     cumulative += buckets_[kBounds.size()].load(std::memory_order_relaxed);
     out += name + "_bucket{le=\"+Inf\"} " + std::to_string(cumulative) + "\n";
@@ -124,7 +126,8 @@ struct Outgoing {
   foxglove::TimeFrame time_bytes{};
   Payload payload;         // text and data
   std::uint64_t key = 0;   // a newer frame of the same key replaces it; 0: never replaced
-  SteadyClock::time_point due;  // data: the tick it belongs to
+  SteadyClock::time_point due;     // data: the tick it belongs to
+  SteadyClock::time_point queued;  // when it was queued for this client
   std::size_t bytes() const {
     return type == time ? time_bytes.size() : (type == data ? header.size() : 0) + payload->size();
   }
@@ -247,7 +250,8 @@ class FoxgloveServer::Impl {
   std::atomic<std::uint64_t> connected_{0}, refused_{0}, rejected_{0}, dropped_stalled_{0},
       dropped_queue_{0}, closed_malformed_{0}, messages_{0}, skipped_{0}, bytes_{0}, ticks_{0},
       ticks_skipped_{0}, errors_{0}, prediction_errors_{0};
-  LatencyHistogram latency_;
+  LatencyHistogram send_latency_;  // queued -> written
+  LatencyHistogram tick_latency_;  // the message's tick -> written
 };
 
 // One WebSocket client, on the I/O thread. Open: it gets messages. Closing: its closing
@@ -278,6 +282,7 @@ class FoxgloveServer::Impl::Client : public std::enable_shared_from_this<Client>
   // queues a frame; one of the same key not yet written is replaced by it
   void send(Outgoing o) {
     if (state_ != State::open) return;
+    o.queued = SteadyClock::now();
     if (o.key != 0) {
       if (const auto it = by_key_.find(o.key); it != by_key_.end()) {
         queued_bytes_ -= it->second->bytes();
@@ -416,7 +421,9 @@ class FoxgloveServer::Impl::Client : public std::enable_shared_from_this<Client>
     server_.bytes_.fetch_add(n);
     if (in_flight_->type == Outgoing::data) {
       server_.messages_.fetch_add(1);
-      server_.latency_.observe(Seconds(SteadyClock::now() - in_flight_->due).count());
+      const auto now = SteadyClock::now();
+      server_.send_latency_.observe(Seconds(now - in_flight_->queued).count());
+      server_.tick_latency_.observe(Seconds(now - in_flight_->due).count());
     }
     in_flight_.reset();
     if (state_ == State::closing && !close_started_) return start_close();
@@ -1049,9 +1056,12 @@ std::string FoxgloveServer::Impl::prometheus() const {
           prediction_errors_);
   counter("pss_foxglove_status_errors_total", "Error status messages sent to Foxglove clients.",
           errors_);
-  out += "# HELP pss_foxglove_send_seconds From a message's tick until its frame is written.\n"
-         "# TYPE pss_foxglove_send_seconds histogram\n";
-  latency_.write(out, "pss_foxglove_send_seconds");
+  out += "# HELP pss_foxglove_send_seconds From a message queued for a client until its frame is "
+         "written.\n# TYPE pss_foxglove_send_seconds histogram\n";
+  send_latency_.write(out, "pss_foxglove_send_seconds");
+  out += "# HELP pss_foxglove_tick_seconds From a message's tick (predicting it included) until "
+         "its frame is written.\n# TYPE pss_foxglove_tick_seconds histogram\n";
+  tick_latency_.write(out, "pss_foxglove_tick_seconds");
   return out;
 }
 
