@@ -66,8 +66,8 @@ target_include_directories(pss_server PUBLIC include PRIVATE src)
 target_link_libraries(pss_server PUBLIC pss::service pss::renderer PkgConfig::HTTPLIB
                                         Threads::Threads pss_options
                                  PRIVATE pss::http_framer pss::foxglove_protocol Boost::headers)
-# Beast's sources in their own unity batch: asio and cpp-httplib both define what the other
-# names (and Beast is the heaviest header here)
+# the Foxglove server alone, out of the unity batches: Boost.Beast is the heaviest header here, and
+# an edit of another server source then does not compile it again
 set_source_files_properties(src/foxglove_server.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # the command-line front end; the HTTP service (pss_server) joins it here

@@ -131,16 +131,15 @@ GridMessage map_message(const OccupancyGrid& grid, double t, std::size_t max_byt
     const std::size_t cells = static_cast<std::size_t>(columns) * rows;
     if ((cells + 2) / 3 * 4 + kEnvelope > max_bytes && factor < largest) continue;
     const double cell = grid.cell_size() * factor;
-    Json j = {
-        {"timestamp", time_json(t)},
-        {"frame_id", kMapFrame},
-        {"pose", pose_json(grid.origin().x(), grid.origin().y(), 0.0, 0.0)},
-        {"column_count", columns},
-        {"cell_size", {{"x", cell}, {"y", cell}}},
-        {"row_stride", columns},
-        {"cell_stride", 1},
-        {"fields", Json::array({{{"name", "occupancy"}, {"offset", 0}, {"type", 1}}})},
-        {"data", base64(merged_cells(grid, factor, columns, rows))}};
+    Json j = {{"timestamp", time_json(t)},
+              {"frame_id", kMapFrame},
+              {"pose", pose_json(grid.origin().x(), grid.origin().y(), 0.0, 0.0)},
+              {"column_count", columns},
+              {"cell_size", {{"x", cell}, {"y", cell}}},
+              {"row_stride", columns},
+              {"cell_stride", 1},
+              {"fields", Json::array({{{"name", "occupancy"}, {"offset", 0}, {"type", 1}}})},
+              {"data", base64(merged_cells(grid, factor, columns, rows))}};
     m.json = j.dump();
     m.factor = factor;
     m.columns = columns;
@@ -174,20 +173,22 @@ std::string pose_message(double t, const Pose2& pose) {
 std::string scene_message(const SceneInput& in) {
   Json entities = Json::array(), deletions = Json::array();
   const auto absent = [&](const char* what) {
-    deletions.push_back(
-        {{"timestamp", time_json(in.t)}, {"type", kDeleteMatchingId}, {"id", in.robot + "/" + what}});
+    deletions.push_back({{"timestamp", time_json(in.t)},
+                         {"type", kDeleteMatchingId},
+                         {"id", in.robot + "/" + what}});
   };
 
   // the robot: a cylinder of its footprint and height, an arrow along its heading on top
   Json robot = entity(in, "robot");
   robot["cylinders"].push_back(cylinder(in.pose.x, in.pose.y, in.height / 2.0, 2.0 * in.radius,
                                         in.height, color(0.85, 0.2, 0.15, 0.9)));
-  robot["arrows"].push_back({{"pose", pose_json(in.pose.x, in.pose.y, in.height + 0.02, in.pose.theta)},
-                             {"shaft_length", in.radius},
-                             {"shaft_diameter", 0.04},
-                             {"head_length", 0.12},
-                             {"head_diameter", 0.1},
-                             {"color", color(1.0, 1.0, 1.0, 1.0)}});
+  robot["arrows"].push_back(
+      {{"pose", pose_json(in.pose.x, in.pose.y, in.height + 0.02, in.pose.theta)},
+       {"shaft_length", in.radius},
+       {"shaft_diameter", 0.04},
+       {"head_length", 0.12},
+       {"head_diameter", 0.1},
+       {"color", color(1.0, 1.0, 1.0, 1.0)}});
   entities.push_back(std::move(robot));
 
   // PSS's path ahead (green) and the robot's own plan (blue), just above the floor

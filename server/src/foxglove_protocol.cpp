@@ -16,20 +16,25 @@ void put_le(char* out, std::uint64_t v) {
   for (std::size_t i = 0; i < N; ++i) out[i] = static_cast<char>((v >> (8 * i)) & 0xFF);
 }
 
-// a field that must be an id: an integer 0..2^32-1
-bool read_id(const Json& j, const char* key, std::uint32_t& out) {
-  const auto it = j.find(key);
-  if (it == j.end() || !it->is_number_integer()) return false;
-  if (it->is_number_unsigned()) {
-    const auto v = it->get<std::uint64_t>();
-    if (v > std::numeric_limits<std::uint32_t>::max()) return false;
-    out = static_cast<std::uint32_t>(v);
+// a value that must be an id: an integer 0..2^32-1
+bool as_id(const Json& v, std::uint32_t& out) {
+  if (!v.is_number_integer()) return false;
+  if (v.is_number_unsigned()) {
+    const auto u = v.get<std::uint64_t>();
+    if (u > std::numeric_limits<std::uint32_t>::max()) return false;
+    out = static_cast<std::uint32_t>(u);
     return true;
   }
-  const auto v = it->get<std::int64_t>();
-  if (v < 0 || v > std::numeric_limits<std::uint32_t>::max()) return false;
-  out = static_cast<std::uint32_t>(v);
+  const auto i = v.get<std::int64_t>();
+  if (i < 0 || i > std::numeric_limits<std::uint32_t>::max()) return false;
+  out = static_cast<std::uint32_t>(i);
   return true;
+}
+
+// an object's field that must be an id
+bool field_id(const Json& object, const char* key, std::uint32_t& out) {
+  const auto it = object.find(key);
+  return it != object.end() && as_id(*it, out);
 }
 
 // an array field of at most kMaxSubscriptions entries, or the refusal saying what is wrong
@@ -55,7 +60,7 @@ ClientMessage parse_subscribe(const Json& j) {
   for (std::size_t i = 0; i < list->size(); ++i) {
     const Json& entry = (*list)[i];
     std::uint32_t id = 0, channel = 0;
-    if (!entry.is_object() || !read_id(entry, "id", id) || !read_id(entry, "channelId", channel))
+    if (!entry.is_object() || !field_id(entry, "id", id) || !field_id(entry, "channelId", channel))
       return Refusal{"subscribe: subscriptions[" + std::to_string(i) +
                      "]: expected {\"id\": 0..4294967295, \"channelId\": 0..4294967295}"};
     s.subscriptions.emplace_back(id, channel);
@@ -69,10 +74,8 @@ ClientMessage parse_unsubscribe(const Json& j) {
   if (list == nullptr) return refusal;
   Unsubscribe u;
   for (std::size_t i = 0; i < list->size(); ++i) {
-    const Json& id = (*list)[i];
-    const Json wrapped = {{"id", id}};
     std::uint32_t value = 0;
-    if (!read_id(wrapped, "id", value))
+    if (!as_id((*list)[i], value))
       return Refusal{"unsubscribe: subscriptionIds[" + std::to_string(i) +
                      "]: expected an integer 0..4294967295"};
     u.subscriptions.push_back(value);
@@ -103,12 +106,9 @@ std::string printable(std::string_view s) {
 
 std::string server_info(std::string_view name, const std::vector<std::string>& capabilities,
                         std::string_view session_id) {
-  return nlohmann::ordered_json{{"op", "serverInfo"},
-                                {"name", name},
-                                {"capabilities", capabilities},
-                                {"supportedEncodings", {"json"}},
-                                {"metadata", Json::object()},
-                                {"sessionId", session_id}}
+  return nlohmann::ordered_json{{"op", "serverInfo"},           {"name", name},
+                                {"capabilities", capabilities}, {"supportedEncodings", {"json"}},
+                                {"metadata", Json::object()},   {"sessionId", session_id}}
       .dump();
 }
 
@@ -130,9 +130,8 @@ std::string unadvertise(const std::vector<std::uint32_t>& channel_ids) {
 
 std::string status(StatusLevel level, std::string_view message) {
   // invalid UTF-8 from a client's text is replaced, not thrown on
-  return nlohmann::ordered_json{{"op", "status"},
-                                {"level", static_cast<int>(level)},
-                                {"message", message}}
+  return nlohmann::ordered_json{
+      {"op", "status"}, {"level", static_cast<int>(level)}, {"message", message}}
       .dump(-1, ' ', false, Json::error_handler_t::replace);
 }
 

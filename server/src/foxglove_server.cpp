@@ -1,14 +1,18 @@
 // The Foxglove WebSocket server on Boost.Beast (see foxglove_server.hpp).
 #include "pss/server/foxglove_server.hpp"
 
-#include <algorithm>
-#include <array>
-#include <atomic>
-#include <utility>  // before asio: Boost 1.74's awaitable.hpp uses std::exchange without it
+// <utility> before asio: Boost 1.74's awaitable.hpp uses std::exchange without including it
+// clang-format off
+#include <utility>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+// clang-format on
+
+#include <algorithm>
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -124,8 +128,8 @@ struct Outgoing {
   enum Type { text, data, time } type = text;
   foxglove::MessageHeader header{};
   foxglove::TimeFrame time_bytes{};
-  Payload payload;         // text and data
-  std::uint64_t key = 0;   // a newer frame of the same key replaces it; 0: never replaced
+  Payload payload;                 // text and data
+  std::uint64_t key = 0;           // a newer frame of the same key replaces it; 0: never replaced
   SteadyClock::time_point due;     // data: the tick it belongs to
   SteadyClock::time_point queued;  // when it was queued for this client
   std::size_t bytes() const {
@@ -148,7 +152,8 @@ bool offers_subprotocol(std::string_view header) {
   while (!header.empty()) {
     const auto comma = header.find(',');
     std::string_view token = header.substr(0, comma);
-    while (!token.empty() && (token.front() == ' ' || token.front() == '\t')) token.remove_prefix(1);
+    while (!token.empty() && (token.front() == ' ' || token.front() == '\t'))
+      token.remove_prefix(1);
     while (!token.empty() && (token.back() == ' ' || token.back() == '\t')) token.remove_suffix(1);
     if (token == foxglove::kSubprotocol) return true;
     if (comma == std::string_view::npos) break;
@@ -375,8 +380,8 @@ class FoxgloveServer::Impl::Client : public std::enable_shared_from_this<Client>
       }
       return;
     }
-    if (state_ == State::open) server_.take(*this, beast::buffers_to_string(buffer_.data()),
-                                            ws_.got_binary());
+    if (state_ == State::open)
+      server_.take(*this, beast::buffers_to_string(buffer_.data()), ws_.got_binary());
     buffer_.consume(buffer_.size());
     read();  // until the stream ends (after a close began too: that reads the client's answer)
   }
@@ -573,11 +578,10 @@ void FoxgloveServer::Impl::handshake(tcp::socket socket) {
   auto buffer = std::make_shared<beast::flat_buffer>();
   auto parser = std::make_shared<http::request_parser<http::empty_body>>();
   parser->header_limit(16 * 1024);
-  stream->expires_after(std::chrono::duration_cast<SteadyClock::duration>(
-      Seconds(options_.handshake_timeout)));
+  stream->expires_after(
+      std::chrono::duration_cast<SteadyClock::duration>(Seconds(options_.handshake_timeout)));
   http::async_read_header(
-      *stream, *buffer, *parser,
-      [this, stream, buffer, parser](beast::error_code ec, std::size_t) {
+      *stream, *buffer, *parser, [this, stream, buffer, parser](beast::error_code ec, std::size_t) {
         if (stopping_io_) return;
         if (ec == beast::error::timeout || ec == http::error::end_of_stream ||
             ec == asio::error::eof || ec == asio::error::connection_reset) {
@@ -585,10 +589,10 @@ void FoxgloveServer::Impl::handshake(tcp::socket socket) {
           return;  // nothing (or not in time): closed without an answer
         }
         if (ec) {
-          return reject(stream, http::status::bad_request,
-                        "not an HTTP request (" + ec.message() +
-                            "): this is PSS's Foxglove WebSocket port",
-                        11);
+          return reject(
+              stream, http::status::bad_request,
+              "not an HTTP request (" + ec.message() + "): this is PSS's Foxglove WebSocket port",
+              11);
         }
         auto& req = parser->get();
         if (!websocket::is_upgrade(req)) {
@@ -611,8 +615,8 @@ void FoxgloveServer::Impl::handshake(tcp::socket socket) {
         auto client = std::make_shared<Client>(*this, next_client_++, std::move(*stream));
         auto& ws = client->ws();
         websocket::stream_base::timeout timeout;
-        timeout.handshake_timeout = std::chrono::duration_cast<SteadyClock::duration>(
-            Seconds(options_.handshake_timeout));
+        timeout.handshake_timeout =
+            std::chrono::duration_cast<SteadyClock::duration>(Seconds(options_.handshake_timeout));
         // a client that answers no ping for this long is gone (it pongs while it reads)
         timeout.idle_timeout = std::chrono::duration_cast<SteadyClock::duration>(
             Seconds(std::max(10.0, 2.0 * options_.stall_timeout)));
@@ -713,7 +717,8 @@ Payload FoxgloveServer::Impl::advertisement(const std::vector<foxglove::Channel>
 // what clients ask
 
 void FoxgloveServer::Impl::take(Client& client, const std::string& text, bool binary) {
-  const foxglove::ClientMessage m = binary ? foxglove::parse_binary(text) : foxglove::parse_text(text);
+  const foxglove::ClientMessage m =
+      binary ? foxglove::parse_binary(text) : foxglove::parse_text(text);
   if (const auto* s = std::get_if<foxglove::Subscribe>(&m)) return subscribe(client, *s);
   if (const auto* u = std::get_if<foxglove::Unsubscribe>(&m)) return unsubscribe(client, *u);
   const auto& refusal = std::get<foxglove::Refusal>(m);
@@ -741,8 +746,8 @@ void FoxgloveServer::Impl::subscribe(Client& client, const foxglove::Subscribe& 
       problem = "subscribe: channel " + std::to_string(channel_id) + " (" +
                 channel->second.channel.topic + ") is subscribed already";
     else if (client.subscriptions.size() >= foxglove::kMaxSubscriptions)
-      problem = "subscribe: at most " + std::to_string(foxglove::kMaxSubscriptions) +
-                " subscriptions";
+      problem =
+          "subscribe: at most " + std::to_string(foxglove::kMaxSubscriptions) + " subscriptions";
     if (!problem.empty()) {
       if (problems.size() < 1000) problems += (problems.empty() ? "" : "; ") + problem;
       continue;
@@ -823,8 +828,8 @@ void FoxgloveServer::Impl::robot_appeared(const std::string& robot) {
   r.scene = add_channel(Kind::scene, "/pss/" + robot + "/scene", "foxglove.SceneUpdate", robot);
   r.sync = add_channel(Kind::sync, "/pss/" + robot + "/sync", "pss.SyncMessage", robot);
   robots_[robot] = r;
-  const Payload text =
-      advertisement({channels_[r.pose].channel, channels_[r.scene].channel, channels_[r.sync].channel});
+  const Payload text = advertisement(
+      {channels_[r.pose].channel, channels_[r.scene].channel, channels_[r.sync].channel});
   for (const auto& [id, c] : clients_) c->send_text(text);
   update_wants();  // /tf's subscribers want it too
 }
@@ -921,10 +926,11 @@ void FoxgloveServer::Impl::check_stalls() {
 // ticks and predictions
 
 void FoxgloveServer::Impl::run_ticker() {
-  const auto period = std::chrono::duration_cast<SteadyClock::duration>(Seconds(1.0 / options_.rate));
+  const auto period =
+      std::chrono::duration_cast<SteadyClock::duration>(Seconds(1.0 / options_.rate));
   // ticks on a grid of the steady clock
-  auto next = SteadyClock::time_point(
-      (SteadyClock::now().time_since_epoch() / period + 1) * period);
+  auto next =
+      SteadyClock::time_point((SteadyClock::now().time_since_epoch() / period + 1) * period);
   std::unique_lock lock(jobs_mutex_);
   for (;;) {
     if (ticker_wake_.wait_until(lock, next, [this] { return stopping_; })) return;
@@ -971,8 +977,7 @@ void FoxgloveServer::Impl::predict(const std::string& robot, Wants wants,
   tick.robot = robot;
   tick.due = due;
   try {
-    const Prediction p =
-        service_.predict(robot, std::nullopt, true, wants.tf, 0.0, wants.scene);
+    const Prediction p = service_.predict(robot, std::nullopt, true, wants.tf, 0.0, wants.scene);
     ticks_.fetch_add(1);
     tick.t = p.t;
     tick.generation = p.generation;
@@ -983,7 +988,8 @@ void FoxgloveServer::Impl::predict(const std::string& robot, Wants wants,
       tick.tf = std::make_shared<const std::string>(
           foxglove::transforms_message(robot, p.t, pose, ghost));
     }
-    if (wants.pose) tick.pose = std::make_shared<const std::string>(foxglove::pose_message(p.t, pose));
+    if (wants.pose)
+      tick.pose = std::make_shared<const std::string>(foxglove::pose_message(p.t, pose));
     if (wants.scene) {
       foxglove::SceneInput in;
       in.robot = robot;
@@ -1023,21 +1029,24 @@ std::string FoxgloveServer::Impl::prometheus() const {
     out += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " counter\n";
     out += std::string(name) + labels + " " + std::to_string(v) + "\n";
   };
-  out += "# HELP pss_foxglove_clients Foxglove WebSocket clients connected.\n"
-         "# TYPE pss_foxglove_clients gauge\n"
-         "pss_foxglove_clients " +
-         std::to_string(client_count_.load()) + "\n";
-  out += "# HELP pss_foxglove_channels Foxglove channels advertised.\n"
-         "# TYPE pss_foxglove_channels gauge\n"
-         "pss_foxglove_channels " +
-         std::to_string(channel_count_.load()) + "\n";
+  out +=
+      "# HELP pss_foxglove_clients Foxglove WebSocket clients connected.\n"
+      "# TYPE pss_foxglove_clients gauge\n"
+      "pss_foxglove_clients " +
+      std::to_string(client_count_.load()) + "\n";
+  out +=
+      "# HELP pss_foxglove_channels Foxglove channels advertised.\n"
+      "# TYPE pss_foxglove_channels gauge\n"
+      "pss_foxglove_channels " +
+      std::to_string(channel_count_.load()) + "\n";
   counter("pss_foxglove_clients_connected_total", "Foxglove clients accepted.", connected_);
   counter("pss_foxglove_clients_refused_total",
           "Foxglove clients refused beyond --max-foxglove-clients.", refused_);
   counter("pss_foxglove_requests_rejected_total",
           "Requests to the Foxglove port that were no Foxglove WebSocket upgrade.", rejected_);
-  out += "# HELP pss_foxglove_clients_dropped_total Foxglove clients dropped, by reason.\n"
-         "# TYPE pss_foxglove_clients_dropped_total counter\n";
+  out +=
+      "# HELP pss_foxglove_clients_dropped_total Foxglove clients dropped, by reason.\n"
+      "# TYPE pss_foxglove_clients_dropped_total counter\n";
   out += "pss_foxglove_clients_dropped_total{reason=\"stalled\"} " +
          std::to_string(dropped_stalled_.load()) + "\n";
   out += "pss_foxglove_clients_dropped_total{reason=\"queue\"} " +
@@ -1056,11 +1065,13 @@ std::string FoxgloveServer::Impl::prometheus() const {
           prediction_errors_);
   counter("pss_foxglove_status_errors_total", "Error status messages sent to Foxglove clients.",
           errors_);
-  out += "# HELP pss_foxglove_send_seconds From a message queued for a client until its frame is "
-         "written.\n# TYPE pss_foxglove_send_seconds histogram\n";
+  out +=
+      "# HELP pss_foxglove_send_seconds From a message queued for a client until its frame is "
+      "written.\n# TYPE pss_foxglove_send_seconds histogram\n";
   send_latency_.write(out, "pss_foxglove_send_seconds");
-  out += "# HELP pss_foxglove_tick_seconds From a message's tick (predicting it included) until "
-         "its frame is written.\n# TYPE pss_foxglove_tick_seconds histogram\n";
+  out +=
+      "# HELP pss_foxglove_tick_seconds From a message's tick (predicting it included) until "
+      "its frame is written.\n# TYPE pss_foxglove_tick_seconds histogram\n";
   tick_latency_.write(out, "pss_foxglove_tick_seconds");
   return out;
 }

@@ -116,8 +116,8 @@ FrameRoutes::Params FrameRoutes::parse(const httplib::Request& req, bool stream)
   if (std::find(names.begin(), names.end(), q.camera) == names.end()) {
     std::string known;
     for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-    throw ServiceError(400, "camera: no camera '" + q.camera.substr(0, 64) + "' (known: " +
-                                known + ")");
+    throw ServiceError(400,
+                       "camera: no camera '" + q.camera.substr(0, 64) + "' (known: " + known + ")");
   }
   if (query.has("t")) {
     if (stream)

@@ -19,8 +19,10 @@ void check(const pss::foxglove::ClientMessage& m) {
   if (const auto* s = std::get_if<Subscribe>(&m)) {
     PSS_FUZZ_CHECK(s->subscriptions.size() <= kMaxSubscriptions);
     nlohmann::json list = nlohmann::json::array();
-    for (const auto& [id, channel] : s->subscriptions) list.push_back({{"id", id}, {"channelId", channel}});
-    const auto again = parse_text(nlohmann::json{{"op", "subscribe"}, {"subscriptions", list}}.dump());
+    for (const auto& [id, channel] : s->subscriptions)
+      list.push_back({{"id", id}, {"channelId", channel}});
+    const auto again =
+        parse_text(nlohmann::json{{"op", "subscribe"}, {"subscriptions", list}}.dump());
     const auto* t = std::get_if<Subscribe>(&again);
     PSS_FUZZ_CHECK(t != nullptr && t->subscriptions == s->subscriptions);
   } else if (const auto* u = std::get_if<Unsubscribe>(&m)) {

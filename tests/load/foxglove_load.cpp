@@ -21,6 +21,14 @@
 #include <httplib.h>
 #include <unistd.h>
 
+// <utility> before asio: Boost 1.74's awaitable.hpp uses std::exchange without including it
+// clang-format off
+#include <utility>
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+// clang-format on
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -35,12 +43,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
-#include <utility>  // before asio: Boost 1.74's awaitable.hpp uses std::exchange without it
 #include <vector>
-
-#include <boost/asio.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/websocket.hpp>
 
 namespace {
 
@@ -65,17 +68,28 @@ Options parse(int argc, char** argv) {
   Options o;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--http-port") o.http_port = std::stoi(v);
-    else if (k == "--foxglove-port") o.foxglove_port = std::stoi(v);
-    else if (k == "--pid") o.pid = std::stol(v);
-    else if (k == "--robots") o.robots = std::stoi(v);
-    else if (k == "--clients") o.clients = std::stoi(v);
-    else if (k == "--rate") o.rate = std::stod(v);
-    else if (k == "--idle") o.idle = std::stod(v);
-    else if (k == "--warmup") o.warmup = std::stod(v);
-    else if (k == "--seconds") o.seconds = std::stod(v);
-    else if (k == "--example") o.example = v;
-    else throw std::runtime_error("unknown option " + k);
+    if (k == "--http-port")
+      o.http_port = std::stoi(v);
+    else if (k == "--foxglove-port")
+      o.foxglove_port = std::stoi(v);
+    else if (k == "--pid")
+      o.pid = std::stol(v);
+    else if (k == "--robots")
+      o.robots = std::stoi(v);
+    else if (k == "--clients")
+      o.clients = std::stoi(v);
+    else if (k == "--rate")
+      o.rate = std::stod(v);
+    else if (k == "--idle")
+      o.idle = std::stod(v);
+    else if (k == "--warmup")
+      o.warmup = std::stod(v);
+    else if (k == "--seconds")
+      o.seconds = std::stod(v);
+    else if (k == "--example")
+      o.example = v;
+    else
+      throw std::runtime_error("unknown option " + k);
   }
   if (o.pid <= 0) throw std::runtime_error("--pid: the server's process id is needed (its CPU)");
   return o;
@@ -145,8 +159,8 @@ std::map<std::string, double> send_histogram(int port) {
       out[kind + " " + line.substr(head.size(), q - head.size())] =
           std::stod(line.substr(line.rfind(' ') + 1));
     }
-    for (const char* name : {"pss_foxglove_messages_skipped_total", "pss_foxglove_ticks_skipped_total",
-                             "pss_foxglove_clients"})
+    for (const char* name : {"pss_foxglove_messages_skipped_total",
+                             "pss_foxglove_ticks_skipped_total", "pss_foxglove_clients"})
       if (line.rfind(std::string(name) + " ", 0) == 0)
         out[name] = std::stod(line.substr(line.rfind(' ') + 1));
   }
@@ -169,8 +183,8 @@ class Client : public std::enable_shared_from_this<Client> {
 
   bool connect(int port) {
     beast::error_code ec;
-    ws_.next_layer().connect({asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)},
-                             ec);
+    ws_.next_layer().connect(
+        {asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)}, ec);
     if (ec) return false;
     ws_.set_option(websocket::stream_base::decorator([](websocket::request_type& req) {
       req.set(beast::http::field::sec_websocket_protocol, "foxglove.websocket.v1");
@@ -196,7 +210,8 @@ class Client : public std::enable_shared_from_this<Client> {
       topics_[id] = topic;
       subs.push_back({{"id", id++}, {"channelId", channel}});
     }
-    ws_.write(asio::buffer(nlohmann::json{{"op", "subscribe"}, {"subscriptions", subs}}.dump()), ec);
+    ws_.write(asio::buffer(nlohmann::json{{"op", "subscribe"}, {"subscriptions", subs}}.dump()),
+              ec);
     return !ec;
   }
   void start() { read(); }
@@ -264,7 +279,8 @@ int main(int argc, char** argv) {
   post_syncs(o.http_port, o.robots, unix_now());
   std::thread poster([&] {
     while (!stop) {
-      for (int i = 0; i < 20 && !stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      for (int i = 0; i < 20 && !stop; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
       if (!stop) post_syncs(o.http_port, o.robots, unix_now());
     }
   });

@@ -106,8 +106,8 @@ class LocalCluster {
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     std::vector<std::string> args = {
-        "bash",    PSS_CLUSTER_SCRIPT,         "--replicas", std::to_string(replicas),
-        "--port",  std::to_string(port_),      "--dir",      dir_.string(),
+        "bash",    PSS_CLUSTER_SCRIPT,        "--replicas", std::to_string(replicas),
+        "--port",  std::to_string(port_),     "--dir",      dir_.string(),
         "--world", office_manifest().string()};
     if (foxglove) {
       // a block apart from the first (free_port_block picks at random)

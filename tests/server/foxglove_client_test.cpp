@@ -64,10 +64,10 @@ TEST(FoxgloveClient, TheOfficialClientReadsDecodesAndMatchesTheState) {
        << R"( "velocity": {"v": 0.3, "omega": 0.0}, "goal": {"x": 8.0, "y": 4.0}})";
   ASSERT_TRUE(service.submit_sync("demo", sync.str(), std::nullopt, "http").accepted);
 
-  const std::string output =
-      run("node " PSS_FOXGLOVE_TEST_DIR "/client_test.mjs " + client.string() +
-          " ws://127.0.0.1:" + std::to_string(port) + " http://127.0.0.1:" +
-          std::to_string(http_port) + " " PSS_SAMPLES_DIR "/foxglove/pss.json");
+  const std::string output = run("node " PSS_FOXGLOVE_TEST_DIR "/client_test.mjs " +
+                                 client.string() + " ws://127.0.0.1:" + std::to_string(port) +
+                                 " http://127.0.0.1:" + std::to_string(http_port) +
+                                 " " PSS_SAMPLES_DIR "/foxglove/pss.json");
   foxglove.stop();
   http.stop();
   const auto r = nlohmann::json::parse(output, nullptr, false);
@@ -86,12 +86,12 @@ TEST(FoxgloveClient, TheOfficialClientReadsDecodesAndMatchesTheState) {
     EXPECT_EQ(c["title"], c["schemaName"]);
     schemas[c["topic"]] = c["schemaName"];
   }
-  EXPECT_EQ(schemas, (std::map<std::string, std::string>{
-                         {"/map", "foxglove.Grid"},
-                         {"/tf", "foxglove.FrameTransforms"},
-                         {"/pss/demo/pose", "foxglove.PoseInFrame"},
-                         {"/pss/demo/scene", "foxglove.SceneUpdate"},
-                         {"/pss/demo/sync", "pss.SyncMessage"}}));
+  EXPECT_EQ(schemas,
+            (std::map<std::string, std::string>{{"/map", "foxglove.Grid"},
+                                                {"/tf", "foxglove.FrameTransforms"},
+                                                {"/pss/demo/pose", "foxglove.PoseInFrame"},
+                                                {"/pss/demo/scene", "foxglove.SceneUpdate"},
+                                                {"/pss/demo/sync", "pss.SyncMessage"}}));
 
   // 2. decoded: the map once (the office's grid, cell for cell in size), the others at 10 Hz
   //    over 3 s (30 ticks; a loaded 2-core machine may skip some, not most), the sync once

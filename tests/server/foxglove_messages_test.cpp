@@ -84,8 +84,8 @@ TEST(FoxgloveMessages, ALargerWorldGetsCoarserCellsWithin4MB) {
   // 4000 x 3000 cells at 5 cm (200 x 150 m): 12 M cells, 16 MB in base64 at one byte a cell
   OccupancyGrid grid(Eigen::Vector2d(-10.0, -5.0), 0.05, 4000, 3000);
   for (int x = 0; x < 4000; ++x) grid.set_occupied({x, 0});  // a wall along the bottom
-  grid.set_occupied({3999, 2999});                          // the last cell
-  grid.set_occupied({2001, 1501});                          // one cell alone
+  grid.set_occupied({3999, 2999});                           // the last cell
+  grid.set_occupied({2001, 1501});                           // one cell alone
   const GridMessage m = map_message(grid, 1.0);
   EXPECT_LE(m.json.size(), kMaxMapBytes);
   // 2 x 2 merged leaves 3 M cells (4 MB in base64: just over), 3 x 3 leaves 1.33 M
@@ -122,9 +122,10 @@ TEST(FoxgloveMessages, TransformsAndPoseOfAPrediction) {
   EXPECT_NEAR(pss["rotation"]["w"].get<double>(), std::sqrt(0.5), 1e-15);
   EXPECT_EQ(j["transforms"][1]["child_frame_id"], "r1/extrapolated");
   // without the extrapolation, PSS's frame alone
-  EXPECT_EQ(nlohmann::json::parse(transforms_message("r1", 3.25, Pose2{}, std::nullopt))["transforms"]
-                .size(),
-            1u);
+  EXPECT_EQ(
+      nlohmann::json::parse(transforms_message("r1", 3.25, Pose2{}, std::nullopt))["transforms"]
+          .size(),
+      1u);
 
   const auto p = nlohmann::json::parse(pose_message(3.25, Pose2{1.0, 2.0, 0.0}));
   names_only_schema_fields(p, schema("foxglove.PoseInFrame"), "pose");
@@ -152,9 +153,8 @@ TEST(FoxgloveMessages, TheSceneDrawsWhatTheRobotHasAndDeletesTheRest) {
   in.spread = 0.5;
   const auto full = nlohmann::json::parse(scene_message(in));
   names_only_schema_fields(full, schema("foxglove.SceneUpdate"), "scene");
-  EXPECT_EQ(ids_of(full["entities"]),
-            (std::set<std::string>{"r1/robot", "r1/predicted_path", "r1/plan", "r1/goal",
-                                   "r1/spread"}));
+  EXPECT_EQ(ids_of(full["entities"]), (std::set<std::string>{"r1/robot", "r1/predicted_path",
+                                                             "r1/plan", "r1/goal", "r1/spread"}));
   EXPECT_TRUE(full["deletions"].empty());
   for (const auto& e : full["entities"]) {
     if (e["id"] == "r1/robot") {
@@ -179,8 +179,8 @@ TEST(FoxgloveMessages, TheSceneDrawsWhatTheRobotHasAndDeletesTheRest) {
   bare.spread.reset();
   const auto j = nlohmann::json::parse(scene_message(bare));
   EXPECT_EQ(ids_of(j["entities"]), (std::set<std::string>{"r1/robot"}));
-  EXPECT_EQ(ids_of(j["deletions"]), (std::set<std::string>{"r1/predicted_path", "r1/plan",
-                                                           "r1/goal", "r1/spread"}));
+  EXPECT_EQ(ids_of(j["deletions"]),
+            (std::set<std::string>{"r1/predicted_path", "r1/plan", "r1/goal", "r1/spread"}));
   for (const auto& d : j["deletions"]) EXPECT_EQ(d["type"], 0);
 }
 

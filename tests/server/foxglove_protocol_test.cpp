@@ -61,13 +61,12 @@ TEST(FoxgloveProtocol, ServerOperationsAreTheProtocolsJson) {
   const auto ad = nlohmann::json::parse(advertise({{7, "/tf", "foxglove.FrameTransforms", "{}"}}));
   EXPECT_EQ(ad["op"], "advertise");
   ASSERT_EQ(ad["channels"].size(), 1u);
-  EXPECT_EQ(ad["channels"][0],
-            nlohmann::json({{"id", 7},
-                            {"topic", "/tf"},
-                            {"encoding", "json"},
-                            {"schemaName", "foxglove.FrameTransforms"},
-                            {"schema", "{}"},
-                            {"schemaEncoding", "jsonschema"}}));
+  EXPECT_EQ(ad["channels"][0], nlohmann::json({{"id", 7},
+                                               {"topic", "/tf"},
+                                               {"encoding", "json"},
+                                               {"schemaName", "foxglove.FrameTransforms"},
+                                               {"schema", "{}"},
+                                               {"schemaEncoding", "jsonschema"}}));
   EXPECT_EQ(nlohmann::json::parse(unadvertise({3, 4})),
             nlohmann::json({{"op", "unadvertise"}, {"channelIds", {3, 4}}}));
   // a client's bytes quoted back: invalid UTF-8 replaced, not thrown on
@@ -105,14 +104,17 @@ TEST(FoxgloveProtocol, WhatTheServerDoesNotDoIsRefusedWithoutClosing) {
   says(parse_text(R"({"op": "advertise", "channels": []})"), "does not support clientPublish");
   says(parse_text(R"({"op": "getParameters", "parameterNames": []})"),
        "does not support parameters");
-  says(parse_text(R"({"op": "fetchAsset", "uri": "x", "requestId": 1})"), "does not support assets");
+  says(parse_text(R"({"op": "fetchAsset", "uri": "x", "requestId": 1})"),
+       "does not support assets");
   says(parse_text(R"({"op": "dance"})"), "unknown op \"dance\"");
   says(parse_binary(std::string("\x01\x01\x00\x00\x00{}", 7)), "does not support clientPublish");
   says(parse_binary(std::string("\x02\x01\x00\x00\x00", 5)), "does not support services");
   says(parse_binary("\x07"), "unknown binary opcode 7");
   // ids that are no u32, fields of the wrong type, too many entries
-  says(parse_text(R"({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": 2}, {"id": -1, "channelId": 2}]})"),
-       "subscriptions[1]");
+  says(
+      parse_text(
+          R"({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": 2}, {"id": -1, "channelId": 2}]})"),
+      "subscriptions[1]");
   says(parse_text(R"({"op": "subscribe", "subscriptions": [{"id": 4294967296, "channelId": 2}]})"),
        "subscriptions[0]");
   says(parse_text(R"({"op": "subscribe", "subscriptions": [{"id": 1.5, "channelId": 2}]})"),
@@ -120,7 +122,8 @@ TEST(FoxgloveProtocol, WhatTheServerDoesNotDoIsRefusedWithoutClosing) {
   says(parse_text(R"({"op": "subscribe", "subscriptions": {"id": 1}})"), "expected an array");
   says(parse_text(R"({"op": "unsubscribe", "subscriptionIds": ["a"]})"), "subscriptionIds[0]");
   nlohmann::json many = nlohmann::json::array();
-  for (std::size_t i = 0; i <= kMaxSubscriptions; ++i) many.push_back({{"id", i}, {"channelId", 1}});
+  for (std::size_t i = 0; i <= kMaxSubscriptions; ++i)
+    many.push_back({{"id", i}, {"channelId", 1}});
   says(parse_text(nlohmann::json{{"op", "subscribe"}, {"subscriptions", many}}.dump()),
        "at most 4096");
 }

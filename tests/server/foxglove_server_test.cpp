@@ -80,7 +80,8 @@ std::vector<WsFrame> messages_of(WsClient& c, std::uint32_t sub, double seconds)
   std::vector<WsFrame> out;
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   for (;;) {
-    const double left = std::chrono::duration<double>(end - std::chrono::steady_clock::now()).count();
+    const double left =
+        std::chrono::duration<double>(end - std::chrono::steady_clock::now()).count();
     if (left <= 0.0) return out;
     const auto f = c.read(left);
     if (!f) return out;
@@ -149,12 +150,12 @@ TEST(FoxgloveServer, ServerInfoChannelsAndARobotAdvertisedWhenItSyncs) {
     EXPECT_EQ(schema["title"], ch["schemaName"]);
     schema_of[ch["topic"]] = ch["schemaName"];
   }
-  EXPECT_EQ(schema_of, (std::map<std::string, std::string>{
-                           {"/map", "foxglove.Grid"},
-                           {"/tf", "foxglove.FrameTransforms"},
-                           {"/pss/r1/pose", "foxglove.PoseInFrame"},
-                           {"/pss/r1/scene", "foxglove.SceneUpdate"},
-                           {"/pss/r1/sync", "pss.SyncMessage"}}));
+  EXPECT_EQ(schema_of,
+            (std::map<std::string, std::string>{{"/map", "foxglove.Grid"},
+                                                {"/tf", "foxglove.FrameTransforms"},
+                                                {"/pss/r1/pose", "foxglove.PoseInFrame"},
+                                                {"/pss/r1/scene", "foxglove.SceneUpdate"},
+                                                {"/pss/r1/sync", "pss.SyncMessage"}}));
   // a client that comes later gets them all at once
   WsClient later(s.port);
   ASSERT_NE(later.channel("/pss/r1/pose"), 0u);
@@ -300,12 +301,13 @@ TEST(FoxgloveServer, BadFramesGetAnErrorStatusOrCloseThatClientOnly) {
   EXPECT_EQ(error_for(R"({"op": "dance"})", false), "unknown op \"dance\"");
   EXPECT_NE(error_for(R"({"op": "advertise", "channels": []})", false).find("clientPublish"),
             std::string::npos);
-  EXPECT_EQ(error_for(R"({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": 999}]})",
-                      false),
-            "subscribe: no channel 999");
+  EXPECT_EQ(
+      error_for(R"({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": 999}]})", false),
+      "subscribe: no channel 999");
   ASSERT_TRUE(c.subscribe(5, pose));
-  EXPECT_EQ(error_for(R"({"op": "subscribe", "subscriptions": [{"id": 5, "channelId": 1}]})", false),
-            "subscribe: subscription id 5 is in use");
+  EXPECT_EQ(
+      error_for(R"({"op": "subscribe", "subscriptions": [{"id": 5, "channelId": 1}]})", false),
+      "subscribe: subscription id 5 is in use");
   EXPECT_NE(error_for(std::string("\x01\x01\x00\x00\x00{}", 7), true).find("clientPublish"),
             std::string::npos);
   EXPECT_FALSE(messages_of(c, 5, 1.0).empty());  // still subscribed, still served
@@ -461,11 +463,9 @@ TEST(FoxgloveServer, AClientThatStopsReadingIsDroppedWhileAnotherKeepsItsRate) {
   EXPECT_EQ(s.foxglove.counters().dropped_stalled, 1u);
   EXPECT_TRUE(slow.closed_by_server());
   // 30 ticks in 3 s at 10 Hz; a loaded 2-core machine may skip a few (see above)
-  EXPECT_GE(frames.size(), 22u) << "in "
-                                << std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                                                 start)
-                                       .count()
-                                << " s";
+  EXPECT_GE(frames.size(), 22u)
+      << "in " << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+      << " s";
   EXPECT_EQ(s.foxglove.clients(), 1u);
   // the metrics say so
   const std::string text = s.metrics.prometheus();

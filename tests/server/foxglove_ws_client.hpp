@@ -1,12 +1,16 @@
 // A plain Foxglove WebSocket client for the tests (Boost.Beast; frames read on a thread of its own,
-// every wait for one bounded by a timeout): connects with the subprotocol, reads text operations and binary frames, subscribes
-// by topic, sends whatever a test wants to send.
+// every wait for one bounded by a timeout): connects with the subprotocol, reads text operations
+// and binary frames, subscribes by topic, sends whatever a test wants to send.
 #pragma once
 
-#include <utility>  // before asio: Boost 1.74's awaitable.hpp uses std::exchange without it
+// <utility> before asio: Boost 1.74's awaitable.hpp uses std::exchange without including it
+// clang-format off
+#include <utility>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
+// clang-format on
+
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -46,8 +50,7 @@ class WsClient {
  public:
   // connects to 127.0.0.1:port offering `subprotocol` (none when empty); ok() says whether the
   // handshake passed. Frames are read from then on by a thread of its own.
-  explicit WsClient(int port, const std::string& subprotocol = "foxglove.websocket.v1")
-      : ws_(io_) {
+  explicit WsClient(int port, const std::string& subprotocol = "foxglove.websocket.v1") : ws_(io_) {
     namespace beast = boost::beast;
     boost::system::error_code ec;
     ws_.next_layer().connect(
@@ -55,7 +58,8 @@ class WsClient {
     if (ec) return;
     ws_.set_option(beast::websocket::stream_base::decorator(
         [subprotocol](beast::websocket::request_type& req) {
-          if (!subprotocol.empty()) req.set(beast::http::field::sec_websocket_protocol, subprotocol);
+          if (!subprotocol.empty())
+            req.set(beast::http::field::sec_websocket_protocol, subprotocol);
         }));
     ws_.read_message_max(64u << 20);
     beast::websocket::response_type res;
@@ -143,10 +147,9 @@ class WsClient {
     auto data = std::make_shared<std::string>(bytes);
     boost::asio::post(io_, [this, done, data, binary] {
       ws_.binary(binary);
-      ws_.async_write(boost::asio::buffer(*data),
-                      [done, data](boost::system::error_code ec, std::size_t) {
-                        done->set_value(!ec);
-                      });
+      ws_.async_write(
+          boost::asio::buffer(*data),
+          [done, data](boost::system::error_code ec, std::size_t) { done->set_value(!ec); });
     });
     return result.wait_for(std::chrono::seconds(10)) == std::future_status::ready && result.get();
   }

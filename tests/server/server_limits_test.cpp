@@ -70,6 +70,23 @@ TEST(ServeLimits, OtherMachinesMayPostSyncsOnlyWithAToken) {
   }
 }
 
+// the Foxglove options: a rate beyond 30 Hz, no client allowed, or Foxglove options without the
+// port are one clear line and a non-zero exit
+TEST(ServeLimits, FoxgloveOptionsOutOfRangeAreOneLineErrors) {
+  const std::string world = " --world " + test::office_manifest().string() + " --port 0";
+  for (const auto& [options, names] : std::vector<std::pair<std::string, std::string>>{
+           {" --foxglove-port 0 --foxglove-rate 31", "--foxglove-rate"},
+           {" --foxglove-port 0 --foxglove-rate 0", "--foxglove-rate"},
+           {" --foxglove-port 0 --max-foxglove-clients 0", "--max-foxglove-clients"},
+           {" --foxglove-port 70000", "--foxglove-port"},
+           {" --max-foxglove-clients 5", "need --foxglove-port"}}) {
+    const auto r = test::run_pss("serve" + world + options);
+    EXPECT_NE(r.code, 0) << options;
+    EXPECT_NE(r.err.find(names), std::string::npos) << options << ": " << r.err;
+    EXPECT_EQ(test::line_count(r.err), 1) << options << ": " << r.err;
+  }
+}
+
 // 300 connections trickling one header byte every 2 s do not stop /healthz answering another
 // client within 1 s, and are closed by the read timeout (10 s by default).
 TEST(ServeLimits, SlowClientsDoNotHoldTheServer) {

@@ -26,16 +26,15 @@ inline constexpr std::size_t kMaxMapBytes = 4'000'000;
 
 struct GridMessage {
   std::string json;
-  int factor = 1;            // grid cells merged per cell side (1: the grid as it is)
+  int factor = 1;  // grid cells merged per cell side (1: the grid as it is)
   int columns = 0, rows = 0;
-  double cell_size = 0.0;    // metres
+  double cell_size = 0.0;  // metres
 };
 
 // The grid's occupancy (0 free, 100 occupied, one byte a cell) with its corner at the grid's
 // origin, stamped `t`. Cells are merged factor x factor (a merged cell is occupied when any of
 // its cells is) by the smallest factor that keeps the message within max_bytes.
-GridMessage map_message(const OccupancyGrid& grid, double t,
-                        std::size_t max_bytes = kMaxMapBytes);
+GridMessage map_message(const OccupancyGrid& grid, double t, std::size_t max_bytes = kMaxMapBytes);
 
 // map -> ROBOT/base_link at `pose` (PSS) and, when given, map -> ROBOT/extrapolated
 std::string transforms_message(const std::string& robot, double t, const Pose2& pose,
@@ -52,7 +51,7 @@ struct SceneInput {
   std::vector<Eigen::Vector2d> predicted_path;  // where PSS drives it: its planner's path on
   std::vector<Eigen::Vector2d> plan;            // the robot's own plan, when it sends one
   std::optional<Eigen::Vector2d> goal;
-  std::optional<double> spread;                 // 1-sigma radius, metres
+  std::optional<double> spread;  // 1-sigma radius, metres
 };
 
 // Entities ROBOT/robot (a cylinder of the robot's radius and height with an arrow for its

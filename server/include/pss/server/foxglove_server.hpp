@@ -43,29 +43,29 @@ class Service;
 class Metrics;
 
 struct FoxgloveOptions {
-  double rate = 10.0;              // Hz (at most 30)
-  std::size_t max_clients = 32;    // connected at once; the next one is refused
-  double stall_timeout = 5.0;      // s a write may take before its client is dropped
-  double handshake_timeout = 10.0; // s for the HTTP upgrade and the close handshake
-  std::size_t max_queued_bytes = 16u << 20;  // per client, beyond: dropped
+  double rate = 10.0;                          // Hz (at most 30)
+  std::size_t max_clients = 32;                // connected at once; the next one is refused
+  double stall_timeout = 5.0;                  // s a write may take before its client is dropped
+  double handshake_timeout = 10.0;             // s for the HTTP upgrade and the close handshake
+  std::size_t max_queued_bytes = 16u << 20;    // per client, beyond: dropped
   std::size_t max_message_bytes = 256u << 10;  // a client's frame at most (beyond: 1009)
-  int socket_send_buffer = 256 << 10;  // bytes the kernel holds for a client (SO_SNDBUF)
+  int socket_send_buffer = 256 << 10;          // bytes the kernel holds for a client (SO_SNDBUF)
   int prediction_threads = 2;
   std::string name = "pss";  // serverInfo's name
 };
 
 struct FoxgloveCounters {
-  std::uint64_t connected = 0;     // clients accepted
-  std::uint64_t refused = 0;       // beyond max_clients
-  std::uint64_t rejected = 0;      // requests that were no Foxglove WebSocket upgrade (400/426)
+  std::uint64_t connected = 0;  // clients accepted
+  std::uint64_t refused = 0;    // beyond max_clients
+  std::uint64_t rejected = 0;   // requests that were no Foxglove WebSocket upgrade (400/426)
   std::uint64_t dropped_stalled = 0, dropped_queue = 0;  // dropped: a write stalled, queue full
   std::uint64_t closed_malformed = 0;  // closed for a malformed or too large frame
-  std::uint64_t messages = 0;      // message data frames sent
-  std::uint64_t skipped = 0;       // replaced by a newer one before they were sent
-  std::uint64_t bytes = 0;         // bytes of the frames sent
-  std::uint64_t ticks = 0;         // robot ticks predicted
-  std::uint64_t ticks_skipped = 0; // robot ticks skipped (the previous one still predicting)
-  std::uint64_t errors = 0;        // status errors sent to clients
+  std::uint64_t messages = 0;          // message data frames sent
+  std::uint64_t skipped = 0;           // replaced by a newer one before they were sent
+  std::uint64_t bytes = 0;             // bytes of the frames sent
+  std::uint64_t ticks = 0;             // robot ticks predicted
+  std::uint64_t ticks_skipped = 0;     // robot ticks skipped (the previous one still predicting)
+  std::uint64_t errors = 0;            // status errors sent to clients
 };
 
 class FoxgloveServer {
