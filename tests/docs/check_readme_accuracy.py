@@ -10,8 +10,11 @@ column says where it comes from: "every N s" in its header picks the periods tab
 the summary; "extrapolation", "pursuit" or "spreads" picks the generated column of PSS against
 extrapolation or pursuit, or within 2 spreads. A cell must equal the generated cell's leading
 value ("0.35" of "0.35 (0.31–0.38)"); "—" must stand where the generated table has no such run.
-Every run of the summary must have its row. A column of another kind is an error until this
-script knows where it is measured. Prints what differs and exits 1 when anything does.
+A column named for an intent regime ("waypoint:8", "stop", "none", "stop + plan 30") picks that
+regime's column of docs/accuracy/regimes.md's summary (PSS / extrapolation from 6 s; a place
+"(held out)" there is the same run). Every run of the summary must have its row. A column of
+another kind is an error until this script knows where it is measured. Prints what differs and
+exits 1 when anything does.
 """
 import os
 import re
@@ -22,6 +25,13 @@ GENERATED_COLUMNS = {
     "pursuit": "PSS / pursuit from 6 s",
     "spreads": "within 2 spreads, 2–20 s",
 }
+REGIME_COLUMNS = {
+    "waypoint:8": "waypoint-8",
+    "stop": "stop",
+    "none": "none",
+    "stop + plan 30": "stop-plan-30",
+}
+HELD_OUT = " (held out)"
 ABSENT = "—"
 
 
@@ -68,10 +78,25 @@ def main(argv):
     summary_lines = read("docs", "accuracy", "summary.md")
     periods_lines = read("docs", "accuracy", "periods.md")
     generated = {None: by_run(*first_table(summary_lines))}
+    regime_header, regime_rows = first_table(read("docs", "accuracy", "regimes.md"))
+    for row in regime_rows:
+        row[0] = row[0].removesuffix(HELD_OUT)
+    regimes = by_run(regime_header, regime_rows)
 
     errors = []
     checked = 0
     for column in readme_header[1:]:
+        if column in REGIME_COLUMNS:
+            for row in readme_rows:
+                run, shown = row[0].removesuffix(HELD_OUT), dict(zip(readme_header, row))[column]
+                generated_cell = regimes.get(run, {}).get(REGIME_COLUMNS[column], ABSENT)
+                expected = ABSENT if generated_cell in (ABSENT, "–") else leading_value(
+                    generated_cell.split(",")[0])
+                checked += expected != ABSENT
+                if shown != expected:
+                    errors.append(f"README {run}, '{column}': {shown}, "
+                                  f"docs/accuracy/regimes.md says {expected}")
+            continue
         period = re.search(r"every (\d+) s", column)
         kind = next((k for k in GENERATED_COLUMNS if k in column), None)
         if kind is None:
@@ -85,7 +110,7 @@ def main(argv):
         source = f"docs/accuracy/periods.md (every {key} s)" if key else "docs/accuracy/summary.md"
         for row in readme_rows:
             values = dict(zip(readme_header, row))
-            run, shown = row[0], values[column]
+            run, shown = row[0].removesuffix(HELD_OUT), values[column]
             if run not in table:
                 if shown != ABSENT:
                     errors.append(f"README {run}, '{column}': {shown}, but {source} has no {run}")
@@ -94,7 +119,7 @@ def main(argv):
             checked += 1
             if shown != expected:
                 errors.append(f"README {run}, '{column}': {shown}, {source} says {expected}")
-    missing = sorted(set(generated[None]) - {row[0] for row in readme_rows})
+    missing = sorted(set(generated[None]) - {row[0].removesuffix(HELD_OUT) for row in readme_rows})
     errors += [f"README: no row for {run} of docs/accuracy/summary.md" for run in missing]
 
     for e in errors:
