@@ -1,6 +1,7 @@
 # pss_bench: every Google Benchmark of the project in one binary (see docs/benchmarks.md)
 find_package(benchmark REQUIRED)
 add_executable(pss_bench
+  flow_map_bench.cpp
   planner_bench.cpp
   predictor_bench.cpp
   predictor_flow_bench.cpp

@@ -105,8 +105,8 @@ TEST(ScanMap, MarksWallsClearsFreeSpaceAndKeepsThePathFree) {
     EXPECT_TRUE(g.occupied(g.cell_of({2.01, y})) || g.occupied(g.cell_of({1.99, y}))) << y;
 }
 
-TEST(GoalOracle, TheNextStopOrThePathAheadMetresOn) {
-  // 0..10 s drive along +x at 1 m/s, stand 10..15 s, drive on to 30 s
+// 0..10 s drive along +x at 1 m/s to 10 m, stand 10..15 s, drive on to 25 m at 30 s
+std::vector<TruthSample> stand_and_go() {
   std::vector<TruthSample> truth;
   double x = 0.0;
   for (int i = 0; i <= 300; ++i) {
@@ -115,6 +115,11 @@ TEST(GoalOracle, TheNextStopOrThePathAheadMetresOn) {
     truth.push_back({t, {x, 0.0, 0.0}, v, 0.0});
     x += 0.1 * v;
   }
+  return truth;
+}
+
+TEST(GoalOracle, TheNextStopOrThePathAheadMetresOn) {
+  const std::vector<TruthSample> truth = stand_and_go();
   GoalParams p;
   p.ahead = 8.0;
   const GoalOracle goals(truth, p);
@@ -127,15 +132,7 @@ TEST(GoalOracle, TheNextStopOrThePathAheadMetresOn) {
 }
 
 TEST(GoalOracle, EachRuleTellsItsGoalAndThePlanRunsToTheNextStop) {
-  // as above: drive along +x at 1 m/s to 10 m, stand 10..15 s, drive on to 25 m at 30 s
-  std::vector<TruthSample> truth;
-  double x = 0.0;
-  for (int i = 0; i <= 300; ++i) {
-    const double t = 0.1 * i;
-    const double v = (t >= 10.0 && t < 15.0) ? 0.0 : 1.0;
-    truth.push_back({t, {x, 0.0, 0.0}, v, 0.0});
-    x += 0.1 * v;
-  }
+  const std::vector<TruthSample> truth = stand_and_go();
   GoalParams p;
   parse_goal_rule("stop", p);
   p.plan = 3.0;

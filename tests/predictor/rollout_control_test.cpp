@@ -49,15 +49,7 @@ struct Control {
 
 using test::sync_at;
 using test::clearance;
-using test::walled;
-using test::wall;
-using test::l_corridor;
 using test::corridor_with_door;
-using test::shuttle;
-using test::held_up;
-using test::held_up_then_stuck;
-using test::stops_and_leaves;
-using test::through_goals;
 
 TEST_F(LCorridor, PssTurnsIntoTheCorridorWhereExtrapolationDrivesIntoTheWall) {
   const SyncMessage m = sync_at(100.0, {2.0, 0.0, 0.0}, 0.5, 0.0, Eigen::Vector2d(9.0, 8.0));

@@ -18,16 +18,8 @@
 namespace pss {
 namespace {
 
-using Box2 = Eigen::AlignedBox2d;
-using test::LCorridor;
 
 using test::sync_at;
-using test::clearance;
-using test::walled;
-using test::wall;
-using test::l_corridor;
-using test::corridor_with_door;
-using test::shuttle;
 using test::held_up;
 using test::held_up_then_stuck;
 using test::stops_and_leaves;

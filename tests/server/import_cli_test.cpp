@@ -345,7 +345,7 @@ TEST_F(ImportedRoom, TheGoalsAndThePlanAreWhatTheRuleSays) {
   }
   EXPECT_GT(with_plan, syncs.size() / 2);
   const auto import = nlohmann::json::parse(std::ifstream(out / "plan" / "import.json"));
-  EXPECT_EQ(import["goals"], "stop");
+  EXPECT_EQ(import["goal_rule"], "stop");
   EXPECT_EQ(import["plan"], 5.0);
   // --ahead is --goals waypoint:M, and the two together say the same thing twice: exit 2
   r = run_pss("import carmen " + log_ + " --out " + (out / "both").string() +

@@ -162,7 +162,7 @@ int write_import(ImportedLog log, SyncStreamParams params, const fs::path& out) 
   j["loss"] = params.loss;
   j["seed"] = params.seed;
   j["ahead"] = params.goals.ahead;
-  j["goals"] = goal_rule_name(params.goals);
+  j["goal_rule"] = goal_rule_name(params.goals);
   j["plan"] = params.goals.plan;
   j["syncs_per_run"] = nlohmann::ordered_json::array();
   for (const auto& s : streams) j["syncs_per_run"].push_back(s.size());
