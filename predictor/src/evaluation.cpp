@@ -148,8 +148,8 @@ class OraclePredictor : public Predictor {
     const double at = from_ + speed * std::max(0.0, s.since_sync);
     // the truth sample at that odometer reading, interpolated (the odometer only grows)
     const auto hi = std::lower_bound(driven_.begin(), driven_.end(), at);
-    const std::size_t j = std::min<std::size_t>(static_cast<std::size_t>(hi - driven_.begin()),
-                                                truth_.size() - 1);
+    const std::size_t j =
+        std::min<std::size_t>(static_cast<std::size_t>(hi - driven_.begin()), truth_.size() - 1);
     const TruthSample& b = truth_[j];
     const TruthSample& a = truth_[j > 0 ? j - 1 : 0];
     const double span = driven_[j] - driven_[j > 0 ? j - 1 : 0];

@@ -96,12 +96,14 @@ std::uint32_t FlowMap::count(const Eigen::Vector2d& p, double direction) const {
   return counts ? (*counts)[static_cast<std::size_t>(sector_of(direction))] : 0;
 }
 
-std::optional<double> FlowMap::direction(const Eigen::Vector2d& p, double heading,
-                                         double most_turn, int least) const {
+std::optional<double> FlowMap::direction(const Eigen::Vector2d& p, double heading, double most_turn,
+                                         int least) const {
   const Counts* held = counts_of(p);
   if (held == nullptr) return std::nullopt;
   const int n = kDirections;
-  auto counts = [&](int s) { return static_cast<double>((*held)[static_cast<std::size_t>((s % n + n) % n)]); };
+  auto counts = [&](int s) {
+    return static_cast<double>((*held)[static_cast<std::size_t>((s % n + n) % n)]);
+  };
   int best = -1;
   double best_score = 0.0;
   for (int s = 0; s < n; ++s) {

@@ -156,8 +156,7 @@ void PssPredictor::calibrate(const SyncMessage& m) {
     for (const SyncMessage& w : window_syncs_) syncs.push_back(&w);
     syncs.push_back(&m);
     std::size_t first = syncs.size() - 1;  // the first sync of the first pair to replay
-    while (first > 0 && syncs[first]->stamp > covered && syncs.size() - first <= most)
-      --first;
+    while (first > 0 && syncs[first]->stamp > covered && syncs.size() - first <= most) --first;
     PssPredictor replay(world_, planner_, params_);
     replay.replaying_ = true;
     replay.flow_source_ = flow_.get();

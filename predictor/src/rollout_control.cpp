@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <numbers>
 
@@ -146,7 +145,7 @@ void RolloutControl::begin(const SyncMessage& m, const RolloutStart& start,
     heading_ = Eigen::Vector2d(std::cos(m.pose.theta), std::sin(m.pose.theta));
     at_goal_ = !drives_to_goal_;
   }
-  target_ = next_target({m.pose.x, m.pose.y}, on_path_);
+  target_ = next_target(at, on_path_);
 }
 
 void RolloutControl::plan_to(const Eigen::Vector2d& goal, const Eigen::Vector2d& from) {
@@ -161,7 +160,7 @@ void RolloutControl::plan_to(const Eigen::Vector2d& goal, const Eigen::Vector2d&
 }
 
 std::optional<Eigen::Vector2d> RolloutControl::next_target(const Eigen::Vector2d& p,
-                                                         bool& on_path) {
+                                                           bool& on_path) {
   on_path = false;
   if (!route_.empty()) {
     const Eigen::Vector2d t = route_.pursue(p, lookahead_);
@@ -211,9 +210,8 @@ std::pair<double, double> RolloutControl::desired(const RobotState& s, std::int6
   const DriveLimits& lim = limits_;
   const Eigen::Vector2d p(s.pose.x, s.pose.y);
 
-  // speed: the sync's, relaxing to the cruise speed (without a goal: the sync's); the goal in
-  // sight: no faster than stopping at it allows
-  // (departing from a stop: the speed learned for that)
+  // speed: the sync's, relaxing to the cruise speed (departing from a stop: the speed learned
+  // for that); the goal in sight: no faster than stopping at it allows
   double v = departure_from_ ? sync_speed_
                              : cruise_ + (sync_speed_ - cruise_) * std::exp(-t / speed_time_);
   if (goal_ && target_ && (*target_ - *goal_).norm() < kGoalInSight) {

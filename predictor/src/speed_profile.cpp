@@ -342,8 +342,7 @@ double SpeedProfile::position_jitter(const PssParams& p) const {
   for (std::size_t i = 1; i < syncs_.size(); ++i) {
     const Seen& a = syncs_[i - 1];
     const Seen& b = syncs_[i];
-    if (a.v >= p.driving_speed || b.v >= p.driving_speed || b.stamp - a.stamp > kPairGap)
-      continue;
+    if (a.v >= p.driving_speed || b.v >= p.driving_speed || b.stamp - a.stamp > kPairGap) continue;
     const double d2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
     // a robot that moved off in between is not jitter
     if (d2 > kJitterMost * kJitterMost) continue;

@@ -55,9 +55,9 @@ void SpreadCalibration::update_pooled_scale() {
   std::vector<double> errors;
   for (const CalibrationPair& c : pairs_) errors.push_back(c.error);
   const double n = static_cast<double>(errors.size());
-  const double k = std::clamp(0.5 * percentile(std::move(errors), coverage_) *
-                                  predictive_widening(n, coverage_),
-                              kLeastScale, kMostScale);
+  const double k =
+      std::clamp(0.5 * percentile(std::move(errors), coverage_) * predictive_widening(n, coverage_),
+                 kLeastScale, kMostScale);
   pooled_ = std::exp(std::min(1.0, n / prior_) * std::log(k));
 }
 
@@ -96,8 +96,7 @@ double SpreadCalibration::trend_of(const std::vector<WeighedPair>& pairs) const 
     side.weight += q.w;
     side.weight2 += q.w * q.w;
   }
-  if (shorter.factors.size() < min_samples_ || longer.factors.size() < min_samples_)
-    return 0.0;
+  if (shorter.factors.size() < min_samples_ || longer.factors.size() < min_samples_) return 0.0;
   const double distance =
       weighted_quantile(std::move(longer.xs), 0.5) - weighted_quantile(std::move(shorter.xs), 0.5);
   const double a = weighted_quantile(std::move(shorter.factors), 0.5);
@@ -110,8 +109,7 @@ double SpreadCalibration::trend_of(const std::vector<WeighedPair>& pairs) const 
   // pairs (docs/decisions/ has what narrower and unbounded trends did on the real logs)
   const double n = std::min(shorter.weight * shorter.weight / shorter.weight2,
                             longer.weight * longer.weight / longer.weight2);
-  return std::clamp(std::min(1.0, n / prior_) * std::log(b / a) / distance, -2.0,
-                    2.0);
+  return std::clamp(std::min(1.0, n / prior_) * std::log(b / a) / distance, -2.0, 2.0);
 }
 
 double SpreadCalibration::scale(double h) const {
@@ -135,17 +133,14 @@ double SpreadCalibration::scale(double h) const {
   // factor is mostly that of other gaps: a robot's errors grow faster than the raw spread from
   // one gap to the next as often as slower)
   const double n = sum * sum / sum2;
-  const double k = std::clamp(0.5 * q * predictive_widening(n, coverage_),
-                              kLeastScale, kMostScale);
+  const double k = std::clamp(0.5 * q * predictive_widening(n, coverage_), kLeastScale, kMostScale);
   const double a = std::min(1.0, n / prior_);
-  const double scale =
-      std::exp(a * std::log(k) + (1.0 - a) * std::log(std::max(pooled_, 1.0)));
+  const double scale = std::exp(a * std::log(k) + (1.0 - a) * std::log(std::max(pooled_, 1.0)));
   // longer after a sync than any pair was apart, errors may grow faster than the pairs showed:
   // no narrower than the raw spread there
   if (longest >= 0.0) return scale;
   const double b = std::exp(-0.5 * std::pow(longest / width_, 2));
   return std::exp(b * std::log(scale) + (1.0 - b) * std::log(std::max(scale, 1.0)));
 }
-
 
 }  // namespace pss

@@ -66,7 +66,8 @@ std::vector<Eigen::Vector2d> points_in(const json& j, const char* key, std::size
   std::vector<Eigen::Vector2d> points;
   const json* a = field(j, key);
   if (a == nullptr || a->is_null()) return points;
-  if (!a->is_array()) throw Error(std::string(key) + ": expected an array of points, got " + shown(*a));
+  if (!a->is_array())
+    throw Error(std::string(key) + ": expected an array of points, got " + shown(*a));
   if (a->size() > most)
     throw Error(std::string(key) + ": at most " + std::to_string(most) + " points, got " +
                 std::to_string(a->size()));

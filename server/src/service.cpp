@@ -70,9 +70,9 @@ struct Service::Session {
   std::deque<SyncMessage> history;  // without a data dir: the most recent accepted syncs
   std::uint64_t accepted = 0, older = 0, duplicate = 0;
   SteadyClock::time_point last_used = SteadyClock::now();
-  bool removed = false;   // forgotten (no data dir): a sync must find or make another session
+  bool removed = false;    // forgotten (no data dir): a sync must find or make another session
   bool announced = false;  // the robot listener was told it appeared (and not evicted since)
-  std::uint64_t seq = 0;  // with a bus: the stream sequence of `newest` (0: none)
+  std::uint64_t seq = 0;   // with a bus: the stream sequence of `newest` (0: none)
 
   // with a bus: this replica publishes the robot's syncs one at a time (taken before the state
   // lock, never held by deliveries)

@@ -50,8 +50,8 @@ TEST(FlowMap, NeverThroughAWallNorAcrossAGapTooLongToTell) {
   const ValueIterationPlanner planner(*world);
   FlowMap map(planner);
   map.learn(sync_at(0.0, {3.0, 0.0, 0.0}, 0.5, 0.0));
-  map.learn(sync_at(6.0, {7.0, 0.0, 0.0}, 0.5, 0.0));  // on the wall's other side
-  EXPECT_EQ(row_count(map, 0.0, 0.0), 2u);              // the two syncs, no chord
+  map.learn(sync_at(6.0, {7.0, 0.0, 0.0}, 0.5, 0.0));    // on the wall's other side
+  EXPECT_EQ(row_count(map, 0.0, 0.0), 2u);               // the two syncs, no chord
   map.learn(sync_at(30.0, {10.0, 0.0, 0.0}, 0.5, 0.0));  // 24 s on: beyond the chord's gap
   EXPECT_EQ(row_count(map, 0.0, 0.0), 3u);
 }

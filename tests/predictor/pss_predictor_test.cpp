@@ -25,11 +25,11 @@ namespace {
 
 using test::LCorridor;
 
-using test::sync_at;
-using test::shuttle;
 using test::held_up;
 using test::held_up_then_stuck;
+using test::shuttle;
 using test::stops_and_leaves;
+using test::sync_at;
 using test::through_goals;
 
 TEST_F(LCorridor, ForwardQueriesEqualAFreshRollout) {

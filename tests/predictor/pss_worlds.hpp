@@ -25,7 +25,7 @@ namespace pss::test {
 using Box2 = Eigen::AlignedBox2d;
 
 inline SyncMessage sync_at(double stamp, Pose2 pose, double v, double omega,
-                    std::optional<Eigen::Vector2d> goal = {}) {
+                           std::optional<Eigen::Vector2d> goal = {}) {
   SyncMessage m;
   m.stamp = stamp;
   m.pose = pose;
@@ -43,7 +43,7 @@ inline double clearance(const Pose2& p, const std::vector<Box2>& boxes) {
 
 // A world of walls 2 m high (each also kept in `boxes`) on a floor under all of them, and a B21.
 inline std::unique_ptr<World> walled(const char* name, const std::vector<Box2>& walls,
-                              std::vector<Box2>& boxes) {
+                                     std::vector<Box2>& boxes) {
   TriangleMesh mesh;
   Box2 all;
   for (const Box2& w : walls) {

@@ -47,9 +47,9 @@ struct Control {
   SensorSimulator sensors;
 };
 
-using test::sync_at;
 using test::clearance;
 using test::corridor_with_door;
+using test::sync_at;
 
 TEST_F(LCorridor, PssTurnsIntoTheCorridorWhereExtrapolationDrivesIntoTheWall) {
   const SyncMessage m = sync_at(100.0, {2.0, 0.0, 0.0}, 0.5, 0.0, Eigen::Vector2d(9.0, 8.0));

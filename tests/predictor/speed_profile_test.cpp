@@ -18,11 +18,10 @@
 namespace pss {
 namespace {
 
-
-using test::sync_at;
 using test::held_up;
 using test::held_up_then_stuck;
 using test::stops_and_leaves;
+using test::sync_at;
 using test::through_goals;
 
 TEST(SpeedProfile, ADrivingRobotsGoalsNearerThanItsTravelDoNotCapItsPersistence) {

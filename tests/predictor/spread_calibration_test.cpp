@@ -8,10 +8,10 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
-#include <memory>
 #include <functional>
-#include <utility>
+#include <memory>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "pss/predictor/rng.hpp"
@@ -139,7 +139,8 @@ TEST(SpreadCalibration, WhereFewPairsWereAsFarApartTheFactorIsDrawnTowardsTheRaw
   // count for about a third of the prior: the rest is the raw spread's 1, not the 6 s pairs' 0.01
   EXPECT_GT(c.scale(12.0), 0.1);
   // longer after a sync than any pair was apart, no narrower than the raw spread far beyond them
-  EXPECT_GT(c.scale(60.0), 0.99);  // (the weight of the pairs' scale there: exp(-0.5 (ln 5/0.25)^2))
+  EXPECT_GT(c.scale(60.0),
+            0.99);  // (the weight of the pairs' scale there: exp(-0.5 (ln 5/0.25)^2))
 }
 
 TEST(SpreadCalibration, KeepsTheMostRecentPairsAndWithoutPairsIsTheRawSpread) {

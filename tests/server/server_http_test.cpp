@@ -381,12 +381,14 @@ TEST_F(ServerTest, BadRequestsGetTheirStatusAndTheServerKeepsServing) {
   const std::string big(70 * 1024, ' ');
   // a plan of 1001 points, one too many (about 30 KB: within the body limit)
   std::string plan = R"(, "path": [)";
-  for (int i = 0; i <= 1000; ++i) plan += (i ? ",{\"x\": " : "{\"x\": ") + std::to_string(i % 20) + ", \"y\": 0}";
+  for (int i = 0; i <= 1000; ++i)
+    plan += (i ? ",{\"x\": " : "{\"x\": ") + std::to_string(i % 20) + ", \"y\": 0}";
   plan += "]";
   const std::vector<BadRequest> table = {
       {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, plan), 400},
       {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, R"(, "path": {"x": 1, "y": 0})"), 400},
-      {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, R"(, "path": [{"x": 1, "y": "NaN"}])"), 400},
+      {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, R"(, "path": [{"x": 1, "y": "NaN"}])"),
+       400},
       {"POST", sync, json, sync_body(101, 3.0, 0.0, 0.4, R"(, "path": [{"x": 1}])"), 400},
       {"POST", sync, json, "{not json", 400},
       {"POST", sync, json, R"({"stamp": NaN, "pose": {"x": 1, "y": 0, "theta": 0}})", 400},

@@ -192,10 +192,11 @@ EvaluationParams evaluation_params(const Args& args) {
 }
 
 void append_intent_options(std::vector<OptionSpec>& specs, const std::string& fallback) {
-  specs.push_back({"goals", "RULE",
-                   "the goal each sync tells: waypoint:M (the next stop, or the path's point M m on "
-                   "when that is nearer), stop (the next stop however far) or none (default " +
-                       fallback + ")"});
+  specs.push_back(
+      {"goals", "RULE",
+       "the goal each sync tells: waypoint:M (the next stop, or the path's point M m on "
+       "when that is nearer), stop (the next stop however far) or none (default " +
+           fallback + ")"});
   specs.push_back({"plan", "M",
                    "each sync also carries the robot's route towards its next stop, at most M m, "
                    "a point every 0.5 m (default 0: none)"});
@@ -214,7 +215,8 @@ void intent_options(const Args& args, GoalParams& goals) {
   if (args.has("ahead")) {
     goals.rule = GoalRule::waypoint;
     goals.ahead = args.number("ahead");
-    if (!(goals.ahead > 0.0 && goals.ahead <= 1000.0)) throw Error("--ahead must lie in (0, 1000] m");
+    if (!(goals.ahead > 0.0 && goals.ahead <= 1000.0))
+      throw Error("--ahead must lie in (0, 1000] m");
   }
   goals.plan = args.number_or("plan", 0.0);
   if (!(goals.plan >= 0.0 && goals.plan <= 1000.0)) throw Error("--plan must lie in [0, 1000] m");

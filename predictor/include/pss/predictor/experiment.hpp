@@ -5,17 +5,15 @@
 // by time since the last packet (Figure 9) and by distance travelled since it (Figure 10).
 #pragma once
 
-#include <optional>
-
-#include "pss/predictor/log_import.hpp"
-
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "pss/predictor/evaluation.hpp"
+#include "pss/predictor/log_import.hpp"
 #include "pss/predictor/predictor.hpp"
 #include "pss/predictor/reference_robot.hpp"
 

@@ -31,10 +31,10 @@ namespace pss {
 class ValueIterationPlanner;
 
 struct FlowMapParams {
-  std::size_t history = 512;  // the most recent syncs learned from
-  double cell = 1.0;       // m
-  double chord_gap = 8.0;  // s: consecutive syncs farther apart say little of the way between
-  double chord_step = 0.5;  // m
+  std::size_t history = 512;    // the most recent syncs learned from
+  double cell = 1.0;            // m
+  double chord_gap = 8.0;       // s: consecutive syncs farther apart say little of the way between
+  double chord_step = 0.5;      // m
   double driving_speed = 0.05;  // m/s: slower syncs do not tell a direction
 };
 
@@ -58,7 +58,7 @@ class FlowMap {
                                   int least = 2) const;
 
   std::uint32_t count(const Eigen::Vector2d& p, double direction) const;  // of p's sector
-  std::size_t cells() const { return counts_.size(); }  // crossed, with a count
+  std::size_t cells() const { return counts_.size(); }                    // crossed, with a count
   std::size_t bytes() const;
   const FlowMapParams& params() const { return params_; }
 

@@ -43,9 +43,9 @@ struct PssParams {
   // shown lookahead_min_pairs pairs
   bool goal_trust = true;
   GoalTrust trust = GoalTrust::full;  // a shadow's (its candidates cleared)
-  std::size_t trust_min_pairs = 3;     // before lookahead_min_pairs, the trust alone is chosen
+  std::size_t trust_min_pairs = 3;    // before lookahead_min_pairs, the trust alone is chosen
   double goal_gate = 0.25 * std::numbers::pi;  // rad
-  double goal_gate_reach = 3.0;               // m along the planner's path: its way there
+  double goal_gate_reach = 3.0;                // m along the planner's path: its way there
   // where robots drive (flow_map.hpp), learned from the last flow_history syncs: a rollout
   // without a goal turns, at most flow_turn (rad) from its heading, the way robots went before
   bool flow = true;

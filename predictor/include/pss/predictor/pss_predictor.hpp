@@ -180,7 +180,7 @@ class PssPredictor : public RolloutPredictor {
   const PssPredictor* leader_ = nullptr;
   double lookahead_factor_ = 1.0;
   const std::deque<LookaheadPair>* lookahead_source_ = nullptr;
-  double lookahead_ = 0.0;      // this rollout's
+  double lookahead_ = 0.0;             // this rollout's
   GoalTrust trust_ = GoalTrust::full;  // this rollout's
   // the rollout's state besides the robot's and its control's
   Rng rng_{0};

@@ -52,13 +52,13 @@ struct SensorReadings;
 
 // What the stream has taught for a rollout from one sync.
 struct RolloutStart {
-  DriveLimits limits;       // the motion model's: the data sheet's, widened where the stream shows more
-  DwaLimits window;         // the dynamic window's: the learned cruise speed and turn rate
-  double cruise = 0.0;      // m/s
-  double speed_time = 1.0;  // s: the sync's speed relaxes to the cruise speed this fast
-  double lookahead = 1.5;   // m: the path point steered for
+  DriveLimits limits;   // the motion model's: the data sheet's, widened where the stream shows more
+  DwaLimits window;     // the dynamic window's: the learned cruise speed and turn rate
+  double cruise = 0.0;  // m/s
+  double speed_time = 1.0;            // s: the sync's speed relaxes to the cruise speed this fast
+  double lookahead = 1.5;             // m: the path point steered for
   GoalTrust trust = GoalTrust::full;  // in the sync's goal (its plan is trusted whatever this says)
-  const FlowMap* flow = nullptr;  // where robots drive, for a rollout without a goal
+  const FlowMap* flow = nullptr;      // where robots drive, for a rollout without a goal
 };
 
 // A polyline pursued from its point nearest the robot, that point only ever moving on.
@@ -135,7 +135,7 @@ class RolloutControl {
   std::optional<Eigen::Vector2d> heading_;  // no goal: the direction to keep
   const FlowMap* flow_ = nullptr;
   std::optional<Eigen::Vector2d> target_;
-  RoutePursuit route_;                       // the sync's own plan, while it is followed
+  RoutePursuit route_;                           // the sync's own plan, while it is followed
   std::optional<Eigen::Vector2d> beyond_route_;  // the sync's goal, beyond the plan's end
   DwaDecision decision_;
   Acceleration acc_;

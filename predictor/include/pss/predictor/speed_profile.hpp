@@ -11,8 +11,8 @@
 #include <optional>
 
 #include "pss/predictor/pss_params.hpp"
-#include "pss/predictor/sync_message.hpp"
 #include "pss/predictor/robot.hpp"
+#include "pss/predictor/sync_message.hpp"
 
 namespace pss {
 
@@ -80,7 +80,7 @@ class SpeedProfile {
   double beyond_goal(double cruise, double tau, const PssParams& p) const;
 
   // How a robot that stands at its goal leaves that stop, from the consecutive syncs whose first
-  // stands within 0.3 m of its goal: the median time it stays (the hazard of leaving
+  // stands within 0.3 m of its goal or without one: the median time it stays (the hazard of leaving
   // that best explains which pairs had moved apart, assumed constant), the time its turn rate
   // carries on before it leaves along its heading (that best predicting the direction of those
   // that left), and the speed along it that best predicts all those pairs' second positions (a
