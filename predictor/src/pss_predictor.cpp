@@ -159,7 +159,7 @@ void PssPredictor::calibrate(const SyncMessage& m) {
     while (first > 0 && syncs[first]->stamp > covered && syncs.size() - first <= most) --first;
     PssPredictor replay(world_, planner_, params_);
     replay.replaying_ = true;
-    replay.flow_source_ = flow_.get();
+    replay.flow_owner_ = this;
     replay.lookahead_source_ = &lookahead_pairs_;  // the look-ahead each sync had
     replay.build_ensemble();
     for (std::size_t i = 0; i + 1 < syncs.size(); ++i) {
@@ -210,7 +210,7 @@ void PssPredictor::cover_lookahead(const SyncMessage& m) {
       p.trust = intent.trust;
       auto shadow = std::make_unique<PssPredictor>(world_, planner_, p);
       shadow->shadow_ = true;
-      shadow->flow_source_ = flow_.get();
+      shadow->flow_owner_ = this;
       for (std::size_t i = 0; i < first; ++i) shadow->learn(*syncs[i]);
       shadow->sync(*syncs[first]);
       shadows_.push_back(std::move(shadow));
@@ -305,7 +305,7 @@ void PssPredictor::build_ensemble() {
     p.dwa.clearance_weight *= std::exp(params_.parameter_sigma * rng.normal());
     auto member = std::make_unique<PssPredictor>(world_, planner_, p);
     member->member_ = static_cast<std::uint64_t>(k);
-    member->flow_source_ = flow();
+    member->flow_owner_ = flow_owner_ != nullptr ? flow_owner_ : this;
     member->leader_ = this;  // its look-ahead: this one's, scaled
     member->lookahead_factor_ = lookahead_factor;
     member->profile_ = profile_;

@@ -175,7 +175,8 @@ def summary(everything, held_out):
             places.append(place)
         if regime not in regimes:
             regimes.append(regime)
-    lines = ["PSS / extrapolation pooled from 6 s (95% over 60 s blocks), and PSS / oracle; the bins "
+    lines = ["PSS / extrapolation pooled from 6 s (95% over 60 s blocks), PSS / oracle and PSS / "
+             "pursuit; the bins "
              "where PSS is worse than extrapolation (mean above its mean plus its half-width over "
              "samples, bins of >= 100 samples).", "",
              "| place | " + " | ".join(regimes) + " |", "|---|" + "---|" * len(regimes)]
@@ -192,10 +193,24 @@ def summary(everything, held_out):
                                    fmt(q["ci95_blocks"][1], 2))
             if o:
                 cell += ", %s × oracle" % fmt(o["ratio"], 2)
+            u = r["ratios"].get("pursuit")
+            if u:
+                cell += ", %s × pursuit" % fmt(u["ratio"], 2)
             worse = r["worse"].get("extrapolation")
             cell += "; worse " + ", ".join(worse) + " s" if worse else ""
             row.append(cell)
         lines.append("| " + " | ".join(row) + " |")
+    # a destination must not make the prediction worse than none: stop against none, bin by bin
+    lines += ["", "PSS with `stop` against PSS with `none`, the bins where it is worse (as above):", ""]
+    for place in places:
+        stop, none = everything.get(place + "/stop"), everything.get(place + "/none")
+        if not stop or not none:
+            continue
+        worse = ["%g-%g" % (a["from"], a["to"])
+                 for a, b in zip(stop["predictors"]["pss"]["bins"], none["predictors"]["pss"]["bins"])
+                 if a["n"] >= LEAST and b["n"] >= LEAST and a["mean"] > b["mean"] + b["ci95"]]
+        lines.append("- %s%s: %s" % (place, " (held out)" if place in held_out else "",
+                                     ", ".join(worse) + " s" if worse else "no bin"))
     return "\n".join(lines) + "\n"
 
 

@@ -66,7 +66,9 @@ class PssPredictor : public RolloutPredictor {
   const PssParams& params() const { return params_; }
   const SpeedProfile& profile() const { return profile_; }
   // where this robot has driven (none without params().flow)
-  const FlowMap* flow() const { return flow_ ? flow_.get() : flow_source_; }
+  const FlowMap* flow() const {
+    return flow_ ? flow_.get() : flow_owner_ != nullptr ? flow_owner_->flow() : nullptr;
+  }
   // the limits the rollout drives with: the data sheet's, widened where the stream shows more
   const DwaLimits& dwa_limits() const { return control_.window_limits(); }
   double cruise_speed() const { return cruise_; }
@@ -160,7 +162,9 @@ class PssPredictor : public RolloutPredictor {
   // where robots drive: this predictor's own (the main rollout's), or
   // the one of the predictor it rolls out for (a member, shadow or replay)
   std::unique_ptr<FlowMap> flow_;
-  const FlowMap* flow_source_ = nullptr;
+  // (the owner, not its map: a shadow or member may be made before the owner learns its first
+  // sync, and so its map)
+  const PssPredictor* flow_owner_ = nullptr;
   std::vector<std::unique_ptr<PssPredictor>> ensemble_;  // empty until the spread is asked for
   bool spread_ = false;
   // the calibration (main rollout only): the learning window's syncs, the errors of the recent
